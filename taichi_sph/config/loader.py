@@ -1,0 +1,385 @@
+"""Strict loading of scene configs: TOML -> frozen SceneConfig.
+
+Two stages, both before Taichi starts:
+
+1. structure: every table and key is matched against the dataclasses of
+   ``schema``; unknown keys (with the nearest valid spelling), missing required
+   keys and wrong types are errors;
+2. meaning: positive spacing, bodies inside the domain, no overlaps, probes that
+   exist, reference files that exist, and the like.
+
+Each error names the dotted key, the value found and what was expected.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any, Iterable
+
+from . import schema
+from .schema import SceneConfig
+
+
+class ConfigError(ValueError):
+    """A config is invalid: names the key, the value and what was expected."""
+
+    def __init__(self, key: str, value: Any, expected: str, source: str | None = None):
+        self.key, self.value, self.expected, self.source = key, value, expected, source
+        where = f" in {source}" if source else ""
+        shown = "(missing)" if value is _MISSING else repr(value)
+        super().__init__(f"config error{where}: {key} = {shown}: expected {expected}")
+
+
+_MISSING = object()
+
+
+# ---------------------------------------------------------------- structure
+def _type_name(tp) -> str:
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is bool:
+        return "true or false"
+    if tp is str:
+        return "a string"
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            inner = args[0]
+            if dataclasses.is_dataclass(inner):
+                return "an array of tables"
+            return f"an array of {_type_name(inner)}s"
+        return f"an array of {len(args)} numbers"
+    if dataclasses.is_dataclass(tp):
+        return "a table"
+    return str(tp)
+
+
+def _convert(tp, value, key: str, source: str | None):
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        inner = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _convert(inner[0], value, key, source)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(key, value, "a table", source)
+        return _from_dict(tp, value, key, source)
+    if origin is typing.Literal:
+        choices = typing.get_args(tp)
+        if value not in choices:
+            near = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ConfigError(key, value, _type_name(tp) + hint, source)
+        return value
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise ConfigError(key, value, _type_name(tp), source)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v, f"{key}[{i}]", source) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(key, value, _type_name(tp), source)
+        return tuple(_convert(a, v, f"{key}[{i}]", source) for i, (a, v) in enumerate(zip(args, value)))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(key, value, "a number", source)
+        if not math.isfinite(value):
+            raise ConfigError(key, value, "a finite number", source)
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, value, "an integer", source)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(key, value, "true or false", source)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, value, "a string", source)
+        return value
+    raise TypeError(f"schema type {tp!r} of {key} is not handled")  # a bug in schema.py
+
+
+def _from_dict(cls, data: dict, prefix: str, source: str | None):
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name in data:
+        if name not in fields:
+            near = difflib.get_close_matches(name, list(fields), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            valid = ", ".join(fields)
+            raise ConfigError(_join(prefix, name), data[name],
+                              f"no such key (valid keys: {valid}){hint}", source)
+    kwargs = {}
+    for name, f in fields.items():
+        key = _join(prefix, name)
+        if name in data:
+            kwargs[name] = _convert(hints[name], data[name], key, source)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(key, _MISSING, f"{_type_name(hints[name])}: {f.metadata['doc']}",
+                              source)
+    return cls(**kwargs)
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+# ---------------------------------------------------------------- overrides
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """Parse ``a.b.c=VALUE``; VALUE is a TOML value, or a bare string if it is not one."""
+    if "=" not in text:
+        raise ConfigError(text, _MISSING, "KEY=VALUE with a dotted key, e.g. run.end_time=0.5")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(key, raw, "a dotted key such as run.end_time")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key.split("."), value
+
+
+def apply_overrides(raw: dict, overrides: Iterable[str]) -> dict:
+    """Set dotted keys in the raw TOML dict; a numeric part indexes an array of tables."""
+    for text in overrides:
+        parts, value = parse_override(text)
+        node: Any = raw
+        for depth, part in enumerate(parts[:-1]):
+            here = ".".join(parts[: depth + 1])
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ConfigError(here, _MISSING, f"an index below {len(node)} into the array")
+                node = node[int(part)]
+            else:
+                node = node.setdefault(part, {})
+            if not isinstance(node, (dict, list)):
+                raise ConfigError(here, node, "a table to set a key in")
+        last = parts[-1]
+        if isinstance(node, list):
+            if not last.isdigit() or int(last) >= len(node):
+                raise ConfigError(".".join(parts), value, f"an index below {len(node)}")
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return raw
+
+
+# ---------------------------------------------------------------- meaning
+def _require(cond: bool, key: str, value, expected: str, source):
+    if not cond:
+        raise ConfigError(key, value, expected, source)
+
+
+def _box_ok(lo, hi) -> bool:
+    return lo[0] < hi[0] and lo[1] < hi[1]
+
+
+def _inside(lo, hi, outer_lo, outer_hi, tol=1e-12) -> bool:
+    return all(outer_lo[k] - tol <= lo[k] and hi[k] <= outer_hi[k] + tol for k in range(2))
+
+
+def _overlap(a_lo, a_hi, b_lo, b_hi, tol=1e-12) -> bool:
+    return all(a_lo[k] < b_hi[k] - tol and b_lo[k] < a_hi[k] - tol for k in range(2))
+
+
+def wall_layers(cfg: SceneConfig) -> int:
+    """Ghost layers: as configured, or enough to fill the kernel support 2h."""
+    if cfg.tank is not None and cfg.tank.layers > 0:
+        return cfg.tank.layers
+    return math.ceil(2.0 * cfg.numerics.h_over_dx - 1e-9)
+
+
+def tank_wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
+    """The solid boxes (name, min, max) behind the tank's faces: floor, left, right, lid."""
+    if cfg.tank is None:
+        return []
+    t = cfg.tank
+    d = wall_layers(cfg) * cfg.numerics.dx
+    (x0, y0), (x1, y1) = t.min, t.max
+    boxes = [("tank.floor", (x0 - d, y0 - d), (x1 + d, y0)),
+             ("tank.left", (x0 - d, y0), (x0, y1)),
+             ("tank.right", (x1, y0), (x1 + d, y1))]
+    if t.lid:
+        boxes.append(("tank.lid", (x0 - d, y1), (x1 + d, y1 + d)))
+    return boxes
+
+
+def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
+    """Checks that need more than one key: signs, ranges, geometry, cross references."""
+    r, n = cfg.run, cfg.numerics
+    _require(r.end_time > 0, "run.end_time", r.end_time, "a positive time in s", source)
+    for name in ("output_interval", "series_interval", "probe_interval"):
+        v = getattr(r, name)
+        _require(v >= 0, f"run.{name}", v, "a time interval ≥ 0 in s", source)
+    _require(r.max_steps >= 0, "run.max_steps", r.max_steps, "an integer ≥ 0", source)
+    _require(r.cpu_threads >= 0, "run.cpu_threads", r.cpu_threads, "an integer ≥ 0", source)
+    _require(not (r.arch == "vulkan" and r.precision == "f64"), "run.precision", r.precision,
+             "f32 on the vulkan backend (it has no f64)", source)
+    _require(n.dx > 0, "numerics.dx", n.dx, "a positive particle spacing in m", source)
+    _require(0.5 <= n.h_over_dx <= 3.0, "numerics.h_over_dx", n.h_over_dx,
+             "a ratio h/Δx between 0.5 and 3 (MODEL.md uses 1.2)", source)
+    for name in ("cfl", "force_cfl", "viscous_cfl"):
+        v = getattr(n, name)
+        _require(0 < v <= 1.0, f"numerics.{name}", v, "a coefficient in (0, 1]", source)
+    _require(n.delta >= 0, "numerics.delta", n.delta, "δ ≥ 0 (0.1 in the paper)", source)
+    _require(math.hypot(*n.gravity) < 1e3, "numerics.gravity", n.gravity,
+             "a body force below 1000 m/s²", source)
+
+    w = cfg.materials.water
+    phases = {b.phase for b in cfg.bodies}
+    if "water" in phases:
+        _require(w is not None, "materials.water", None,
+                 "a [materials.water] table: the scene has water bodies", source)
+    if w is not None:
+        _require(w.density > 0, "materials.water.density", w.density, "a density > 0 in kg/m³", source)
+        _require(w.dynamic_viscosity >= 0, "materials.water.dynamic_viscosity", w.dynamic_viscosity,
+                 "a dynamic viscosity ≥ 0 in Pa·s", source)
+        _require(w.sound_speed >= 0, "materials.water.sound_speed", w.sound_speed,
+                 "a speed ≥ 0 in m/s (0 derives it from E9)", source)
+        _require(w.max_speed >= 0, "materials.water.max_speed", w.max_speed,
+                 "a speed ≥ 0 in m/s", source)
+        for name in ("artificial_alpha", "artificial_beta"):
+            v = getattr(w, name)
+            _require(v >= 0, f"materials.water.{name}", v, "a coefficient ≥ 0", source)
+
+    dom = cfg.domain
+    _require(_box_ok(dom.min, dom.max), "domain.max", dom.max,
+             f"a corner above and right of domain.min = {list(dom.min)}", source)
+
+    solids: list[tuple[str, tuple, tuple]] = []
+    if cfg.tank is not None:
+        t = cfg.tank
+        _require(_box_ok(t.min, t.max), "tank.max", t.max,
+                 f"a corner above and right of tank.min = {list(t.min)}", source)
+        _require(t.layers >= 0, "tank.layers", t.layers, "an integer ≥ 0", source)
+        solids += tank_wall_boxes(cfg)
+    for i, wc in enumerate(cfg.walls):
+        _require(_box_ok(wc.min, wc.max), f"walls[{i}].max", wc.max,
+                 f"a corner above and right of walls[{i}].min = {list(wc.min)}", source)
+        solids.append((f"walls[{i}] ({wc.name})", wc.min, wc.max))
+    for name, lo, hi in solids:
+        _require(_inside(lo, hi, dom.min, dom.max), name, [list(lo), list(hi)],
+                 f"a solid box inside the domain {list(dom.min)}–{list(dom.max)} "
+                 "(ghost layers included)", source)
+
+    _require(len(cfg.bodies) > 0, "bodies", [], "at least one [[bodies]] table", source)
+    _unique([b.name for b in cfg.bodies], "bodies", source)
+    _unique([wc.name for wc in cfg.walls], "walls", source)
+    for i, b in enumerate(cfg.bodies):
+        key = f"bodies[{i}]"
+        _require(_box_ok(b.min, b.max), f"{key}.max", b.max,
+                 f"a corner above and right of {key}.min = {list(b.min)}", source)
+        _require(b.max[0] - b.min[0] >= n.dx - 1e-12 and b.max[1] - b.min[1] >= n.dx - 1e-12,
+                 f"{key}.max", b.max, f"a body at least one spacing Δx = {n.dx} wide and tall",
+                 source)
+        _require(_inside(b.min, b.max, dom.min, dom.max), key, [list(b.min), list(b.max)],
+                 f"a body inside the domain {list(dom.min)}–{list(dom.max)}", source)
+        for name, lo, hi in solids:
+            _require(not _overlap(b.min, b.max, lo, hi), key, [list(b.min), list(b.max)],
+                     f"a body clear of the wall {name} {list(lo)}–{list(hi)}", source)
+        for j, other in enumerate(cfg.bodies[:i]):
+            _require(not _overlap(b.min, b.max, other.min, other.max), key,
+                     [list(b.min), list(b.max)],
+                     f"a body clear of bodies[{j}] ({other.name}) "
+                     f"{list(other.min)}–{list(other.max)}", source)
+
+    _unique([p.name for p in cfg.probes], "probes", source)
+    for i, p in enumerate(cfg.probes):
+        _require(_inside(p.position, p.position, dom.min, dom.max), f"probes[{i}].position",
+                 p.position, "a point inside the domain", source)
+    _check_validation(cfg, source)
+
+
+def _check_validation(cfg: SceneConfig, source) -> None:
+    from ..validation.reference import reference_path  # no taichi there either
+
+    v = cfg.validation
+    probe_names = [p.name for p in cfg.probes]
+    if v.probes:
+        _require(v.reference_height > 0, "validation.reference_height", v.reference_height,
+                 "the normalisation height H > 0 in m when probes are compared", source)
+    for i, pr in enumerate(v.probes):
+        _require(pr.probe in probe_names, f"validation.probes[{i}].probe", pr.probe,
+                 f"one of the probes: {probe_names}", source)
+        _check_reference(pr.reference, f"validation.probes[{i}].reference", source, reference_path)
+    if v.front is not None:
+        _require(v.front.column_width > 0, "validation.front.column_width", v.front.column_width,
+                 "a column width a > 0 in m", source)
+        for i, ref in enumerate(v.front.references):
+            _check_reference(ref, f"validation.front.references[{i}]", source, reference_path)
+    if v.hydrostatic is not None:
+        _require(v.hydrostatic.depth > 0, "validation.hydrostatic.depth", v.hydrostatic.depth,
+                 "a water depth > 0 in m", source)
+        _require(v.hydrostatic.skip_top_layers >= 0, "validation.hydrostatic.skip_top_layers",
+                 v.hydrostatic.skip_top_layers, "an integer ≥ 0", source)
+
+
+def _check_reference(rel: str, key: str, source, reference_path) -> None:
+    try:
+        reference_path(rel)
+    except FileNotFoundError as err:
+        raise ConfigError(key, rel, f"a file inside taichi_sph/reference/ ({err})", source) from None
+
+
+def _unique(names: list[str], key: str, source) -> None:
+    seen = set()
+    for i, name in enumerate(names):
+        _require(name not in seen, f"{key}[{i}].name", name, f"a name not used by another of {key}",
+                 source)
+        seen.add(name)
+
+
+# ---------------------------------------------------------------- entry points
+def config_from_dict(raw: dict, source: str | None = None) -> SceneConfig:
+    """Build and check a SceneConfig from a plain dict (as tomllib returns)."""
+    cfg = _from_dict(SceneConfig, raw, "", source)
+    check_meaning(cfg, source)
+    return cfg
+
+
+def load_config(path: str | Path, overrides: Iterable[str] = ()) -> SceneConfig:
+    """Read a TOML scene, apply ``--set`` overrides, and check it all."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("CONFIG", str(path), "an existing TOML file")
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("(file)", str(path), f"valid TOML: {err}") from None
+    apply_overrides(raw, overrides)
+    return config_from_dict(raw, source=path.name)
+
+
+def config_to_dict(cfg) -> dict:
+    """The resolved config as plain TOML-ready data (tuples as lists, unset tables left out)."""
+    out = {}
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if value is None:
+            continue
+        out[f.name] = _plain(value)
+    return out
+
+
+def _plain(value):
+    if dataclasses.is_dataclass(value):
+        return config_to_dict(value)
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+__all__ = ["ConfigError", "load_config", "config_from_dict", "config_to_dict", "apply_overrides",
+           "parse_override", "check_meaning", "tank_wall_boxes", "wall_layers", "schema"]

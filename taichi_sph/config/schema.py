@@ -1,0 +1,190 @@
+"""The scene schema: frozen dataclasses, one per TOML table.
+
+Every key a config may hold is declared here, once, with its unit and meaning in
+``doc``. Numerical parameters carry documented defaults; material constants never
+do (a missing density is an error, not a silent 1000). Units live in key names
+(``dynamic_viscosity``, ``end_time``) or in the doc when a name would get long.
+
+This module imports neither taichi nor numpy: ``taichi-sph check`` must be able to
+read a scene without starting Taichi.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+# Registries of names a key may take. The solver maps each name to its
+# implementation; the schema only needs the spelling so that a typo is caught
+# before any kernel compiles.
+Kernel = Literal["wendland_c2", "cubic_spline"]
+DensityDiffusion = Literal["none", "molteni2009", "fourtakas2019"]
+LaminarViscosity = Literal["none", "newtonian_stress", "morris1997"]
+Arch = Literal["cpu", "cuda", "vulkan", "auto"]
+Precision = Literal["f32", "f64"]
+Phase = Literal["water"]
+ProbeQuantity = Literal["pressure"]
+
+KERNELS = get_args(Kernel)
+PHASES = get_args(Phase)
+
+Vec2 = tuple[float, float]
+
+
+def doc(text: str, default=None, *, required: bool = False, factory=None):
+    """A dataclass field carrying its documentation (shown by error messages)."""
+    meta = {"doc": text}
+    if required:
+        return field(metadata=meta)
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CaseConfig:
+    name: str = doc("case name, used for the run folder and in summary.json", required=True)
+    description: str = doc("one line saying what the case is and where it comes from", "")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunConfig:
+    end_time: float = doc("simulated time to reach, s", required=True)
+    output_interval: float = doc("simulated time between frames (npz + VTK), s; 0 writes none", 0.05)
+    series_interval: float = doc(
+        "simulated time between rows of series.csv (energy, front, max speed), s", 0.005)
+    probe_interval: float = doc("simulated time between probe samples, s; 0 samples every step", 0.0)
+    arch: Arch = doc("Taichi backend: cpu, cuda, vulkan or auto (GPU if present)", "cpu")
+    precision: Precision = doc("floating point precision of the fields: f32 or f64", "f32")
+    max_steps: int = doc("stop after this many steps even before end_time; 0 = no limit", 0)
+    cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores", 0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class NumericsConfig:
+    dx: float = doc("initial particle spacing Δx, m", required=True)
+    h_over_dx: float = doc("smoothing length over spacing, h = h_over_dx·Δx (MODEL.md: 1.2)", 1.2)
+    kernel: Kernel = doc("smoothing kernel, support 2h: cubic_spline or wendland_c2 (which wants "
+                         "h/Δx ≳ 1.5: at 1.2 a still tank drifts at 5% of sqrt(gH))", "cubic_spline")
+    cfl: float = doc("Courant number C_cour of E33", 0.25)
+    force_cfl: float = doc("coefficient of the body-force limit dt ≤ C·sqrt(h/|a|max)", 0.25)
+    viscous_cfl: float = doc("coefficient of the viscous limit dt ≤ C·h²/ν", 0.125)
+    gravity: Vec2 = doc("body force per unit mass, m/s², y up", (0.0, -9.81))
+    density_diffusion: DensityDiffusion = doc(
+        "δ-SPH density diffusion (E12–E13): none, molteni2009, or fourtakas2019 "
+        "(diffuses the dynamic density ρ - ρ_H)", "fourtakas2019")
+    delta: float = doc("δ coefficient of the density diffusion term E12", 0.1)
+    laminar_viscosity: LaminarViscosity = doc(
+        "laminar viscosity: newtonian_stress (E10–E11, τ = 2μ ė from an SPH velocity "
+        "gradient), morris1997 (pairwise form, one neighbour pass), or none",
+        "newtonian_stress")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaterConfig:
+    density: float = doc("reference density ρ_0, kg/m³", required=True)
+    dynamic_viscosity: float = doc("dynamic viscosity μ, Pa·s (water: 1.0e-3)", required=True)
+    sound_speed: float = doc(
+        "numerical sound speed c_f0, m/s; 0 derives it from E9 as "
+        "10·max(sqrt(p_max/ρ_0), u_max) with p_max = ρ_0 g H and u_max = sqrt(2 g H), "
+        "H the tallest water body", 0.0)
+    max_speed: float = doc(
+        "expected largest flow speed u_max for E9, m/s; 0 uses sqrt(2 g H)", 0.0)
+    artificial_alpha: float = doc("Monaghan artificial viscosity α_Π (E3–E6)", 0.1)
+    artificial_beta: float = doc("Monaghan artificial viscosity β_Π (E3–E6)", 1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MaterialsConfig:
+    water: WaterConfig | None = doc("weakly compressible water (linear EOS, E8)", None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DomainConfig:
+    min: Vec2 = doc("lower-left corner of the simulated region, m; a particle leaving it stops the run",
+                    required=True)
+    max: Vec2 = doc("upper-right corner of the simulated region, m", required=True)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TankConfig:
+    min: Vec2 = doc("inner lower-left corner of the tank (the wall faces), m", required=True)
+    max: Vec2 = doc("inner upper-right corner of the tank, m (the top is open unless lid = true)",
+                    required=True)
+    layers: int = doc("ghost particle layers behind each wall face; 0 = enough to fill the "
+                      "kernel support (ceil(2h/Δx))", 0)
+    lid: bool = doc("close the top with a wall as well", False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WallConfig:
+    name: str = doc("name of the wall block", required=True)
+    min: Vec2 = doc("lower-left corner of the solid box filled with ghost particles, m", required=True)
+    max: Vec2 = doc("upper-right corner of the solid box, m", required=True)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyConfig:
+    name: str = doc("name of the body", required=True)
+    phase: Phase = doc("material phase of its particles: water", required=True)
+    min: Vec2 = doc("lower-left corner of the rectangular body, m", required=True)
+    max: Vec2 = doc("upper-right corner of the rectangular body, m", required=True)
+    velocity: Vec2 = doc("initial velocity, m/s", (0.0, 0.0))
+    hydrostatic: bool = doc("start with hydrostatic pressure and the density the EOS gives for it",
+                            True)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ProbeConfig:
+    name: str = doc("probe name, the column prefix in probes.csv", required=True)
+    position: Vec2 = doc("probe point, m (on a wall face for wall pressure)", required=True)
+    quantity: ProbeQuantity = doc("what it measures: pressure (Shepard average of the water "
+                                  "particles within the kernel support)", "pressure")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ProbeReference:
+    probe: str = doc("name of the probe compared", required=True)
+    reference: str = doc("reference series, a path inside taichi_sph/reference/", required=True)
+    label: str = doc("legend label for the reference", "experiment")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrontReference:
+    column_width: float = doc("Martin & Moyce column width a, m (Z = x/a, T = t·sqrt(2g/a) for n²=2)",
+                              required=True)
+    origin_x: float = doc("x of the back wall the column stands against, m", 0.0)
+    references: tuple[str, ...] = doc("reference front series inside taichi_sph/reference/",
+                                      factory=tuple)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HydrostaticCheck:
+    depth: float = doc("still-water depth H, m", required=True)
+    skip_top_layers: int = doc("particle layers below the free surface left out of the pressure "
+                               "comparison", 3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ValidationConfig:
+    reference_height: float = doc(
+        "length H of the normalisation T = t·sqrt(g/H), P = p/(ρ g H), m", 0.0)
+    probes: tuple[ProbeReference, ...] = doc("probe histories compared with reference series",
+                                             factory=tuple)
+    front: FrontReference | None = doc("front position compared with Martin & Moyce", None)
+    hydrostatic: HydrostaticCheck | None = doc("still-water checks (speed, pressure vs ρgh)", None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneConfig:
+    """A whole scene: the root of a TOML config."""
+    case: CaseConfig = doc("what the case is", required=True)
+    run: RunConfig = doc("how long and where to run", required=True)
+    numerics: NumericsConfig = doc("discretisation and numerical terms", required=True)
+    materials: MaterialsConfig = doc("material constants per phase", required=True)
+    domain: DomainConfig = doc("the simulated region", required=True)
+    tank: TankConfig | None = doc("an open rectangular tank of ghost walls", None)
+    walls: tuple[WallConfig, ...] = doc("extra solid boxes of ghost particles", factory=tuple)
+    bodies: tuple[BodyConfig, ...] = doc("particle bodies", required=True)
+    probes: tuple[ProbeConfig, ...] = doc("point probes", factory=tuple)
+    validation: ValidationConfig = doc("comparison with reference data",
+                                       factory=lambda: ValidationConfig())

@@ -1,0 +1,1 @@
+"""Taichi building blocks: backend start-up, smoothing kernels, particle sets, cell lists."""

@@ -1,0 +1,33 @@
+"""Whole-scene diagnostics computed on the host (float64): energy, front, speed.
+
+numpy only, from the arrays ``Simulation.water_state`` returns.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def internal_energy_per_mass(rho: np.ndarray, rho0: float, c0: float) -> np.ndarray:
+    """e(ρ) = ∫ p/ρ² dρ for the linear EOS (E8): c_f0² [ln(ρ/ρ_0) + ρ_0/ρ - 1] ≥ 0."""
+    return c0 * c0 * (np.log(rho / rho0) + rho0 / rho - 1.0)
+
+
+def water_energy(state: dict, gravity, rho0: float, c0: float) -> dict[str, float]:
+    """Kinetic, potential (zero at y = 0) and compressional energy of the water, J per m
+    of depth. v is at the half step of leap-frog, so the sum oscillates slightly."""
+    m = state["mass"]
+    kinetic = 0.5 * float(np.sum(m * np.sum(state["v"] ** 2, axis=1)))
+    potential = -float(np.sum(m * (state["x"] @ np.asarray(gravity, dtype=np.float64))))
+    internal = float(np.sum(m * internal_energy_per_mass(state["rho"], rho0, c0)))
+    return {"kinetic": kinetic, "potential": potential, "internal": internal,
+            "total": kinetic + potential + internal}
+
+
+def front_position(x: np.ndarray, dx: float) -> float:
+    """Leading edge of the water in +x: the largest particle centre plus half a spacing
+    (so a column ending at x = a starts with its front at a)."""
+    return float(np.max(x[:, 0]) + 0.5 * dx) if x.shape[0] else float("nan")
+
+
+def max_speed(v: np.ndarray) -> float:
+    return float(np.sqrt(np.max(np.sum(v ** 2, axis=1)))) if v.shape[0] else 0.0

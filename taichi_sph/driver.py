@@ -1,0 +1,173 @@
+"""Running a scene end to end: Taichi start-up, the step loop, outputs, the summary.
+
+The solver knows nothing of files; this module owns the run folder and decides
+when to sample probes, log series and write frames. A run that goes unstable
+writes its last state as a frame, a summary with ``status = "unstable"`` and the
+message, then raises, so nothing written before is lost.
+"""
+from __future__ import annotations
+
+import math
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__, diagnostics
+from .config import SceneConfig, config_to_dict
+from .io.progress import Progress
+from .io.run_folder import RunFolder
+from .scene import build_scene
+from .solver.plan import build_plan
+
+
+@dataclass
+class RunResult:
+    run_dir: Path
+    summary: dict
+
+
+class _Every:
+    """Fires when simulated time has passed the next multiple of an interval (at
+    every new time when the interval is 0), never twice at the same time."""
+
+    def __init__(self, interval: float):
+        self.interval = interval
+        self.next_time = 0.0
+        self.fired_at = -math.inf
+
+    def due(self, t: float, force: bool = False) -> bool:
+        if t <= self.fired_at:
+            return False
+        if force or self.interval <= 0 or t + 1e-12 >= self.next_time:
+            self.fired_at = t
+            if self.interval > 0:
+                self.next_time = (math.floor(t / self.interval + 1e-9) + 1) * self.interval
+            return True
+        return False
+
+
+def describe(cfg: SceneConfig):
+    """Derived values of a scene without Taichi (counts, h, c_f0, dt limits, passes),
+    with the scene and plan they come from: ``(info, scene, plan)``."""
+    scene = build_scene(cfg)
+    plan = build_plan(cfg, scene.counts)
+    out = {"case": cfg.case.name, "counts": scene.counts, "dx": cfg.numerics.dx, "h": scene.h,
+           "kernel": cfg.numerics.kernel, "support_radius": 2.0 * scene.h,
+           "time_step_limits": plan.limits.as_dict(),
+           "estimated_steps": math.ceil(cfg.run.end_time / plan.limits.chosen),
+           "passes": [str(p) for p in plan.passes]}
+    if plan.sound_speed is not None:
+        c = plan.sound_speed
+        out["sound_speed"] = {"value": c.value, "e9_minimum": c.e9_minimum, "u_max": c.u_max,
+                              "derived_from_e9": c.derived}
+    return out, scene, plan
+
+
+def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
+             progress: bool = True, kernel_profiler: bool = False,
+             evaluate: bool = True) -> RunResult:
+    """Run ``cfg`` to its end time, writing the run folder ``out_dir``."""
+    from .core.backend import init_taichi  # taichi is imported only when a run starts
+    from .solver.simulation import InstabilityError, Simulation
+
+    info, scene, plan = describe(cfg)
+    folder = RunFolder(out_dir)
+    folder.write_config(config_to_dict(cfg))
+    backend = init_taichi(arch or cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
+                          kernel_profiler=kernel_profiler)
+    run_info = {**info, "backend": {k: v for k, v in backend.items() if k != "real"},
+                "taichi_sph_version": __version__, "python": platform.python_version(),
+                "machine": platform.machine(), "processor_count": _cpu_count()}
+    folder.write_json("run.json", run_info)
+    if scene.wall_x.shape[0]:
+        folder.write_walls(scene.wall_x)
+
+    water = cfg.materials.water
+    n_water = scene.counts["water"]
+    wall_start = time.perf_counter()
+    sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
+
+    probes = folder.csv("probes.csv", ["time_s"] + [f"{p}_p_Pa" for p in sim.probe_names]) \
+        if plan.has_probes else None
+    series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
+                                       "total_J", "front_x_m", "max_speed_m_s", "n_water"])
+    frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
+    series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
+    bar = Progress(cfg.run.end_time, n_water, enabled=progress)
+
+    def record(final: bool = False):
+        t = sim.time
+        if probes is not None and probe_clock.due(t):
+            probes.write([t, *sim.sample_probes()])
+        want_series = series_clock.due(t, force=final)
+        want_frame = frame_clock is not None and frame_clock.due(t, force=final)
+        if want_series or want_frame:
+            state = sim.water_state()
+            if want_series:
+                e = diagnostics.water_energy(state, cfg.numerics.gravity, water.density,
+                                             plan.sound_speed.value)
+                series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
+                              diagnostics.front_position(state["x"], cfg.numerics.dx),
+                              diagnostics.max_speed(state["v"]), n_water])
+            if want_frame:
+                folder.write_frame(t, "water", _frame_arrays(state))
+
+    status, message, failure = "completed", "", None
+    compile_s = run_s = 0.0
+    run_start = steps_timed = 0
+    try:
+        record()
+        sim.step()                      # the first step compiles every kernel of the plan
+        compile_s = time.perf_counter() - wall_start
+        run_start = time.perf_counter()
+        steps_timed = 0
+        record()
+        while sim.time < cfg.run.end_time - 1e-12:
+            if cfg.run.max_steps and sim.steps >= cfg.run.max_steps:
+                status = "stopped at run.max_steps"
+                break
+            sim.step()
+            steps_timed += 1
+            record()
+            bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
+        run_s = time.perf_counter() - run_start
+        record(final=True)
+    except InstabilityError as err:
+        run_s = time.perf_counter() - run_start if compile_s else 0.0
+        steps_timed = max(sim.steps - 1, 0)
+        status, message, failure = "unstable", str(err), err
+        folder.write_frame(sim.time, "water", _frame_arrays(sim.water_state()), suffix="_unstable")
+    finally:
+        bar.close()
+        series.close()
+        if probes is not None:
+            probes.close()
+
+    summary = {
+        "case": cfg.case.name, "status": status, "message": message,
+        "counts": scene.counts, "steps": sim.steps, "simulated_time_s": sim.time,
+        "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
+                        "total": compile_s + run_s},
+        "particle_steps_per_s": n_water * steps_timed / run_s if run_s > 0 else None,
+        "mean_dt_s": sim.time / sim.steps if sim.steps else None,
+        "frames": folder.frame_count, "backend": run_info["backend"],
+        "taichi_version": backend["taichi_version"], "metrics": {},
+    }
+    if evaluate and status != "unstable":
+        from .validation.cases import evaluate_run
+        summary["metrics"] = evaluate_run(cfg, folder.path)
+    folder.write_json("summary.json", summary)
+    if failure is not None:
+        raise failure
+    return RunResult(folder.path, summary)
+
+
+def _frame_arrays(state: dict) -> dict:
+    return {"x": state["x"], "v": state["v"], "rho": state["rho"], "p": state["p"],
+            "mass": state["mass"]}
+
+
+def _cpu_count() -> int:
+    import os
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

@@ -1,0 +1,85 @@
+"""Weakly compressible water: EOS, artificial and laminar viscosity, δ-SPH diffusion.
+
+Notation (MODEL.md): x_ij = x_i - x_j, v_ij = v_i - v_j, r = |x_ij|,
+∇_i W_ij = (x_ij / r) dW/dr, V_j = m_j / ρ_j, tension positive (σ = -p I).
+"""
+
+import taichi as ti
+
+
+@ti.func
+def linear_eos_pressure(rho, rho0, c0):
+    """E8, the linear (simplified Tait) EOS: p = c_f0² (ρ - ρ_0)."""
+    return c0 * c0 * (rho - rho0)
+
+
+@ti.func
+def continuity_term(rho_i, volume_j, v_ij, grad_w):
+    """One pair's share of E2's continuity: ρ_i V_j (v_i - v_j)·∇_i W_ij."""
+    return rho_i * volume_j * v_ij.dot(grad_w)
+
+
+@ti.func
+def pressure_acceleration(p_i, p_j, rho_i, rho_j, mass_j, grad_w):
+    """E2's momentum with σ = -p I (E7): -m_j (p_i + p_j) / (ρ_i ρ_j) ∇_i W_ij."""
+    return -mass_j * (p_i + p_j) / (rho_i * rho_j) * grad_w
+
+
+@ti.func
+def monaghan_pi(v_ij, x_ij, r2, h, c_mean, rho_mean, alpha, beta):
+    """E3–E6, Monaghan's artificial viscosity Π_ij, non-zero only when approaching
+    (v_ij·x_ij < 0): (-α c̄ φ + β φ²) / ρ̄ with φ = h (v_ij·x_ij) / (r² + 0.01 h²).
+    The momentum gets -m_j Π_ij ∇_i W_ij."""
+    vr = v_ij.dot(x_ij)
+    pi = 0.0
+    if vr < 0.0:
+        phi = h * vr / (r2 + 0.01 * h * h)
+        pi = (-alpha * c_mean * phi + beta * phi * phi) / rho_mean
+    return pi
+
+
+@ti.func
+def delta_sph_term(rho_i, rho_j, rho_h_ji, x_ij, r2, h, volume_j, grad_w):
+    """E12–E13, δ-SPH density diffusion (Molteni & Colagrossi 2009), one pair:
+    ψ_ij·∇_i W_ij V_j with ψ_ij = 2 [(ρ_j - ρ_i) - (ρ^H_j - ρ^H_i)] (x_j - x_i) / (r² + 0.01 h²).
+    ``rho_h_ji`` = ρ^H_j - ρ^H_i is the hydrostatic part (Fourtakas et al. 2019), 0 for
+    the plain Molteni–Colagrossi term. The caller multiplies the sum by δ h c_f0.
+    Positive when the neighbour is (dynamically) denser: it raises ρ_i."""
+    psi = 2.0 * ((rho_j - rho_i) - rho_h_ji) / (r2 + 0.01 * h * h) * (-x_ij)
+    return volume_j * psi.dot(grad_w)
+
+
+@ti.func
+def hydrostatic_density_difference(x_ij, gravity, rho0, c0):
+    """ρ^H_j - ρ^H_i for the linear EOS: ρ_0 g·(x_j - x_i) / c_f0² (Fourtakas et al. 2019).
+    With g pointing down a deeper neighbour j has the larger hydrostatic density."""
+    return -rho0 * gravity.dot(x_ij) / (c0 * c0)
+
+
+@ti.func
+def velocity_gradient_term(volume_j, v_ji, grad_w):
+    """One pair of E21's gradient, L^{αβ} = ∂v^α/∂x^β ≈ Σ_j V_j (v_j - v_i)^α ∂_β W_ij."""
+    return volume_j * v_ji.outer_product(grad_w)
+
+
+@ti.func
+def newtonian_shear_stress(grad_v, mu):
+    """E10–E11: τ = 2 μ ė, ė = sym(∇v) - (1/3) tr(∇v) I (plane strain, ε̇_zz = 0);
+    the in-plane 2×2 part, which is all the 2D momentum sees."""
+    sym = 0.5 * (grad_v + grad_v.transpose())
+    trace = sym[0, 0] + sym[1, 1]
+    return 2.0 * mu * (sym - trace / 3.0 * ti.Matrix.identity(float, 2))
+
+
+@ti.func
+def stress_acceleration(tau_i, tau_j, rho_i, rho_j, mass_j, grad_w):
+    """E2's momentum for the deviatoric part: m_j (τ_i + τ_j) / (ρ_i ρ_j) · ∇_i W_ij."""
+    return mass_j / (rho_i * rho_j) * ((tau_i + tau_j) @ grad_w)
+
+
+@ti.func
+def morris_viscous_acceleration(mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, h, grad_w):
+    """Laminar viscosity in Morris et al. (1997)'s pairwise form, one neighbour pass:
+    m_j 2μ (x_ij·∇_i W_ij) / (ρ_i ρ_j (r² + 0.01 h²)) v_ij. Its continuum limit is the
+    ∇·(2 μ ė) of E10–E11 for incompressible flow."""
+    return mass_j * 2.0 * mu * x_ij.dot(grad_w) / (rho_i * rho_j * (r2 + 0.01 * h * h)) * v_ij

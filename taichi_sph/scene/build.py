@@ -1,0 +1,88 @@
+"""Build the initial particle sets of a scene: water particles and ghost walls.
+
+Everything here is numpy: the solver uploads these arrays once. The water starts
+hydrostatic (``bodies[].hydrostatic``): p = ρ_0 |g| (y_top - y) below the body's
+top, with the density the linear EOS (E8) gives for it, and a mass that makes each
+particle's volume its lattice cell, V_i = m_i / ρ_i = Δx².
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config.loader import tank_wall_boxes
+from ..config.schema import SceneConfig
+from . import derived
+from .lattice import fill_box
+
+
+@dataclass
+class ParticleArrays:
+    """One phase's initial state, float64, in body order (id = row)."""
+    x: np.ndarray                  # (N, 2) positions, m
+    v: np.ndarray                  # (N, 2) velocities, m/s
+    rho: np.ndarray                # (N,) density, kg/m³
+    mass: np.ndarray               # (N,) mass, kg (per unit depth)
+    body: np.ndarray               # (N,) index into cfg.bodies
+
+    @property
+    def count(self) -> int:
+        return int(self.x.shape[0])
+
+
+@dataclass
+class Scene:
+    """What the solver starts from, with the derived constants it was built with."""
+    cfg: SceneConfig
+    h: float
+    water: ParticleArrays | None
+    wall_x: np.ndarray                      # (Ng, 2) ghost positions, m
+    wall_volume: np.ndarray                 # (Ng,) ghost volumes, m² (per unit depth)
+    solid_boxes: list[tuple[str, tuple, tuple]] = field(default_factory=list)
+    water_sound_speed: derived.SoundSpeed | None = None
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return {"water": self.water.count if self.water is not None else 0,
+                "walls": int(self.wall_x.shape[0])}
+
+
+def _water_block(cfg: SceneConfig, index: int, c0: float) -> ParticleArrays:
+    body = cfg.bodies[index]
+    water = cfg.materials.water
+    x, area = fill_box(body.min, body.max, cfg.numerics.dx)
+    n = x.shape[0]
+    g = derived.gravity_magnitude(cfg)
+    if body.hydrostatic:
+        pressure = water.density * g * (body.max[1] - x[:, 1])
+    else:
+        pressure = np.zeros(n)
+    rho = water.density + pressure / (c0 * c0)          # E8 inverted
+    v = np.tile(np.asarray(body.velocity, dtype=np.float64), (n, 1))
+    return ParticleArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32))
+
+
+def _concat(parts: list[ParticleArrays]) -> ParticleArrays | None:
+    if not parts:
+        return None
+    return ParticleArrays(*(np.concatenate([getattr(p, f) for p in parts])
+                            for f in ("x", "v", "rho", "mass", "body")))
+
+
+def build_scene(cfg: SceneConfig) -> Scene:
+    """Particles of every body and ghost wall of the config (already checked)."""
+    c0 = derived.water_sound_speed(cfg) if cfg.materials.water is not None else None
+    water = _concat([_water_block(cfg, i, c0.value)
+                     for i, b in enumerate(cfg.bodies) if b.phase == "water"])
+
+    boxes = tank_wall_boxes(cfg) + [(f"walls.{w.name}", w.min, w.max) for w in cfg.walls]
+    wall_points, wall_volumes = [], []
+    for _, lo, hi in boxes:
+        pts, area = fill_box(lo, hi, cfg.numerics.dx)
+        wall_points.append(pts)
+        wall_volumes.append(np.full(pts.shape[0], area))
+    wall_x = np.concatenate(wall_points) if wall_points else np.zeros((0, 2))
+    wall_volume = np.concatenate(wall_volumes) if wall_volumes else np.zeros(0)
+    return Scene(cfg=cfg, h=derived.smoothing_length(cfg), water=water, wall_x=wall_x,
+                 wall_volume=wall_volume, solid_boxes=boxes, water_sound_speed=c0)

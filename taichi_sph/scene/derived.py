@@ -1,0 +1,78 @@
+"""Constants derived from a config: h, the sound speed of E9 and the time-step limits.
+
+Pure Python, shared by ``taichi-sph check`` (which must not start Taichi), the scene
+builder (hydrostatic densities need c_f0) and the solver.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..config.schema import SceneConfig
+
+
+def smoothing_length(cfg: SceneConfig) -> float:
+    """h = (h/Δx)·Δx; the kernel support is 2h."""
+    return cfg.numerics.h_over_dx * cfg.numerics.dx
+
+
+def gravity_magnitude(cfg: SceneConfig) -> float:
+    return math.hypot(*cfg.numerics.gravity)
+
+
+def tallest_water(cfg: SceneConfig) -> float:
+    """Height H of the tallest water body, the scale of p_max and u_max in E9."""
+    heights = [b.max[1] - b.min[1] for b in cfg.bodies if b.phase == "water"]
+    return max(heights, default=0.0)
+
+
+@dataclass(frozen=True)
+class SoundSpeed:
+    value: float          # c_f0 used, m/s
+    e9_minimum: float     # 10·max(sqrt(p_max/ρ0), u_max), m/s
+    u_max: float          # the speed scale entered in E9, m/s
+    derived: bool         # True when c_f0 was derived from E9, False when configured
+
+
+def water_sound_speed(cfg: SceneConfig) -> SoundSpeed:
+    """c_f0 ≥ 10·max(sqrt(p_max/ρ_0), u_max) (E9), p_max = ρ_0 g H, u_max = sqrt(2 g H)."""
+    water = cfg.materials.water
+    g = gravity_magnitude(cfg)
+    height = tallest_water(cfg)
+    u_max = water.max_speed if water.max_speed > 0 else math.sqrt(2.0 * g * height)
+    minimum = 10.0 * max(math.sqrt(g * height), u_max)
+    if water.sound_speed > 0:
+        return SoundSpeed(water.sound_speed, minimum, u_max, derived=False)
+    if minimum <= 0:
+        raise ValueError("E9 gives no sound speed: set materials.water.sound_speed "
+                         "(no gravity, no water height and no max_speed)")
+    return SoundSpeed(minimum, minimum, u_max, derived=True)
+
+
+@dataclass(frozen=True)
+class TimeStepLimits:
+    acoustic: float       # E33: C·h / c_f0
+    viscous: float        # C_ν·h² / ν (inf without laminar viscosity)
+    body_force: float     # C_f·sqrt(h / |g|) (inf without gravity)
+
+    @property
+    def chosen(self) -> float:
+        """The first step's dt; later steps also honour max|v| and max|a| (see the solver)."""
+        return min(self.acoustic, self.viscous, self.body_force)
+
+    def as_dict(self) -> dict:
+        return {"acoustic": self.acoustic, "viscous": self.viscous,
+                "body_force": self.body_force, "chosen": self.chosen}
+
+
+def time_step_limits(cfg: SceneConfig, sound_speed: float) -> TimeStepLimits:
+    n = cfg.numerics
+    h = smoothing_length(cfg)
+    acoustic = n.cfl * h / sound_speed
+    viscous = math.inf
+    water = cfg.materials.water
+    if n.laminar_viscosity != "none" and water is not None and water.dynamic_viscosity > 0:
+        viscous = n.viscous_cfl * h * h / (water.dynamic_viscosity / water.density)
+    g = gravity_magnitude(cfg)
+    body_force = n.force_cfl * math.sqrt(h / g) if g > 0 else math.inf
+    return TimeStepLimits(acoustic, viscous, body_force)

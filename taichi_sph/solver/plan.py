@@ -1,0 +1,78 @@
+"""The plan of a scene: which passes run each step, with which terms, and why.
+
+Built once from the config, in pure Python, so that ``taichi-sph check`` can print
+it without starting Taichi, and so that the solver allocates fields and compiles
+kernels for these passes only (a water-only scene never builds soil kernels).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..config.schema import SceneConfig
+from ..scene import derived
+
+
+@dataclass(frozen=True)
+class Pass:
+    name: str          # the kernel's name
+    does: str          # what it computes, with the equations it implements
+
+    def __str__(self) -> str:
+        return f"{self.name}: {self.does}"
+
+
+@dataclass(frozen=True)
+class Plan:
+    has_water: bool
+    has_walls: bool
+    has_probes: bool
+    density_diffusion: str
+    laminar_viscosity: str
+    sound_speed: derived.SoundSpeed | None
+    limits: derived.TimeStepLimits
+    passes: tuple[Pass, ...] = field(default_factory=tuple)
+
+    @property
+    def pass_names(self) -> list[str]:
+        return [p.name for p in self.passes]
+
+
+def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
+    n = cfg.numerics
+    has_water = counts.get("water", 0) > 0
+    has_walls = counts.get("walls", 0) > 0
+    has_probes = len(cfg.probes) > 0
+    c0 = derived.water_sound_speed(cfg) if has_water else None
+    limits = derived.time_step_limits(cfg, c0.value if c0 else float("inf"))
+    viscosity = n.laminar_viscosity if has_water and cfg.materials.water.dynamic_viscosity > 0 \
+        else "none"
+
+    passes: list[Pass] = []
+    if has_water:
+        passes.append(Pass("water_sort", "cell-linked list: counting sort of the water by cell"))
+    if has_water and has_walls:
+        passes.append(Pass("walls_from_water",
+                           "ghost pressure and density by Shepard interpolation (E30–E31) "
+                           "with the Adami et al. 2012 hydrostatic term"))
+    if has_water and viscosity == "newtonian_stress":
+        passes.append(Pass("water_shear_stress",
+                           "velocity gradient (E21) and τ = 2μė (E10–E11)"))
+    if has_water:
+        terms = ["continuity (E2)", "pressure (E2, E7–E8)", "artificial viscosity (E3–E6)"]
+        if n.density_diffusion != "none":
+            terms.append(f"δ-SPH {n.density_diffusion} (E12–E13)")
+        if viscosity == "newtonian_stress":
+            terms.append("shear stress τ (E10–E11)")
+        elif viscosity == "morris1997":
+            terms.append("laminar viscosity, Morris 1997")
+        if has_walls:
+            terms.append("ghost walls (free slip)")
+        passes.append(Pass("water_rates", "one fused neighbour loop: " + ", ".join(terms)))
+        passes.append(Pass("water_leapfrog",
+                           "leap-frog (E32), dt from the CFL, force and viscous limits (E33), "
+                           "stability checks"))
+    if has_probes and has_water:
+        passes.append(Pass("probes", "Shepard-averaged water pressure at the probe points"))
+    return Plan(has_water=has_water, has_walls=has_walls, has_probes=has_probes,
+                density_diffusion=n.density_diffusion, laminar_viscosity=viscosity,
+                sound_speed=c0, limits=limits, passes=tuple(passes))

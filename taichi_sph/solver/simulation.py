@@ -1,0 +1,402 @@
+"""The Taichi simulation: fields of the scene's particle sets and the passes of its plan.
+
+One step (leap-frog, E32; ρ and v live at half steps, x at whole steps, and the
+passes see ρ and v predicted at the whole step):
+
+1. ``walls_from_water``  ghost p, ρ from the water around them (E30–E31, Adami 2012);
+2. ``water_shear_stress`` τ = 2μė from the SPH velocity gradient (E10–E11, E21), if on;
+3. ``water_rates``       dρ/dt and dv/dt in one fused neighbour loop (E2–E8, E12–E13);
+4. ``water_leapfrog``    dt from E33 and the force/viscous limits, kick, drift, checks;
+5. ``water_sort``        re-sort the water by cell for the next step.
+
+Only the passes of the plan are ever called, so only they compile. The constants a
+course would tweak live in a parameter struct read at run time; the choices that
+change the code (kernel, diffusion variant, which terms) are frozen ``ti.static``.
+"""
+
+import math
+import numpy as np
+import taichi as ti
+
+from ..core.grid import Grid
+from ..core.kernels import KERNELS, SUPPORT
+from ..core.particles import ParticleSet
+from ..physics import boundary, fluid
+from ..scene.build import Scene
+from .plan import Plan
+
+# Failure codes written by the stability checks, worst last.
+FAILURES = {1: "a non-finite position or velocity (NaN/inf)",
+            2: "a particle faster than the sound speed c_f0",
+            3: "a particle outside the domain",
+            4: "a particle inside a wall"}
+_NO_FAILURE = 2**31 - 1
+# Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
+CELLS_PER_SUPPORT = 1
+import os
+WALL_AV = bool(int(os.environ.get("WALL_AV", "0")))
+CLAMP = bool(int(os.environ.get("CLAMP", "1")))
+
+
+class InstabilityError(RuntimeError):
+    """The run went unstable: says at which step and time, which particle, and why."""
+
+    def __init__(self, step: int, time: float, particle: int, reason: str, position, velocity):
+        self.step, self.time, self.particle, self.reason = step, time, particle, reason
+        self.position, self.velocity = position, velocity
+        super().__init__(
+            f"unstable at step {step}, t = {time:.6g} s: water particle {particle} "
+            f"({reason}) at x = ({position[0]:.5g}, {position[1]:.5g}) m, "
+            f"v = ({velocity[0]:.4g}, {velocity[1]:.4g}) m/s")
+
+
+@ti.data_oriented
+class Simulation:
+    """Fields and kernels of one scene. ``ti.init`` must have been called."""
+
+    def __init__(self, scene: Scene, plan: Plan, *, real=ti.f32, deterministic: bool = True):
+        cfg = scene.cfg
+        self.scene, self.plan, self.real = scene, plan, real
+        self.h = scene.h
+        self.support2 = (SUPPORT * scene.h) ** 2
+        self.w, self.dw = KERNELS[cfg.numerics.kernel]
+        self.grid = Grid(cfg.domain.min, cfg.domain.max, SUPPORT * scene.h, CELLS_PER_SUPPORT)
+        self.domain_lo, self.domain_hi = tuple(cfg.domain.min), tuple(cfg.domain.max)
+        self.solid_boxes = [(tuple(lo), tuple(hi)) for _, lo, hi in scene.solid_boxes]
+        self.has_walls = plan.has_walls
+        self.wall_viscosity = WALL_AV
+        self.use_diffusion = plan.density_diffusion != "none"
+        self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
+        self.viscosity = plan.laminar_viscosity
+        self.time = 0.0
+        self.steps = 0
+
+        water = cfg.materials.water
+        self.params = ti.Struct.field({
+            "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
+            "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
+            "dt_viscous": real}, shape=())
+        self.dt = ti.field(real, shape=())
+        self.dt_prev = ti.field(real, shape=())
+        self.max_speed2 = ti.field(real, shape=())
+        self.max_accel2 = ti.field(real, shape=())
+        self.failure = ti.field(ti.i32, shape=())
+
+        w = scene.water
+        self.water = ParticleSet("water", w.count, self.grid, deterministic)
+        wp = self.water
+        wp.add("x", real, (2,), state=True)          # x^n
+        wp.add("v", real, (2,), state=True)          # v^n, predicted (what the passes see)
+        wp.add("rho", real, state=True)              # ρ^n, predicted
+        wp.add("v_half", real, (2,), state=True)     # v^{n-1/2}, leap-frog's own
+        wp.add("rho_half", real, state=True)         # ρ^{n-1/2}
+        wp.add("mass", real, state=True)
+        wp.add("dv", real, (2,))
+        wp.add("drho", real)
+        if self.viscosity == "newtonian_stress":
+            wp.add("tau", real, (2, 2))
+        wp.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
+
+        self.walls = None
+        if plan.has_walls:
+            self.walls = ParticleSet("walls", scene.wall_x.shape[0], self.grid, deterministic)
+            self.walls.add("x", real, (2,), state=True)
+            self.walls.add("mass", real, state=True)
+            self.walls.add("p", real)
+            self.walls.add("rho", real)
+            self.walls.upload(x=scene.wall_x, mass=water.density * scene.wall_volume)
+            self.walls.sort()
+
+        self.probe_names = [p.name for p in cfg.probes]
+        if plan.has_probes:
+            self.probe_x = ti.Vector.field(2, real, shape=len(cfg.probes))
+            self.probe_p = ti.field(real, shape=len(cfg.probes))
+            self.probe_x.from_numpy(np.array([p.position for p in cfg.probes], dtype=_np(real)))
+
+        self.set_params(rho0=water.density, c0=plan.sound_speed.value,
+                        alpha=water.artificial_alpha, beta=water.artificial_beta,
+                        delta=cfg.numerics.delta, mu=water.dynamic_viscosity,
+                        gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
+                        force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
+        self.dt_prev[None] = 0.0
+        self.water.sort()
+
+    # ----------------------------------------------------------- parameters
+    def set_params(self, **values) -> None:
+        """Set run-time constants (ρ_0, c_f0, α_Π, β_Π, δ, μ, g, C, C_f, viscous dt)."""
+        for key, value in values.items():
+            if key == "dt_viscous" and not math.isfinite(value):
+                value = 1e30
+            setattr(self.params[None], key, value)
+
+    # ----------------------------------------------------------- the step
+    def step(self) -> float:
+        """Advance one leap-frog step; returns its dt. Raises InstabilityError."""
+        n = self.water.n
+        if self.walls is not None:
+            self.walls_from_water(self.walls.n)
+        if self.viscosity == "newtonian_stress":
+            self.water_shear_stress(n)
+        self.water_rates(n)
+        self.water_leapfrog(n)
+        dt = float(self.dt[None])
+        self.time += dt
+        self.steps += 1
+        failure = int(self.failure[None])
+        if failure != _NO_FAILURE:
+            self._raise_instability(failure)
+        self.water.sort()
+        return dt
+
+    def _raise_instability(self, key: int):
+        particle, code = divmod(key, 8)
+        state = self.water.gather("x", "v")
+        raise InstabilityError(self.steps, self.time, particle, FAILURES[code],
+                               state["x"][particle], state["v"][particle])
+
+    # ----------------------------------------------------------- kernels
+    @ti.func
+    def _grad_w(self, x_ij, r):
+        return x_ij * (self.dw(r, self.h) / r)
+
+    @ti.kernel
+    def walls_from_water(self, n_walls: ti.i32):
+        """E30–E31: ghost pressure by Shepard interpolation of the water around it,
+        p_g = [Σ p_j W_gj V_j + g·Σ ρ_j (x_g - x_j) W_gj V_j] / Σ W_gj V_j
+        (the Adami et al. 2012 hydrostatic term), and ρ_g from the EOS (E8)."""
+        for g in range(n_walls):
+            prm = self.params[None]
+            xg = self.walls.x[g]
+            cx, cy = self.grid.cell_coords(xg)
+            weight_sum, pressure_sum = 0.0, 0.0
+            for dy in range(-self.grid.reach, self.grid.reach + 1):
+                begin, end = self.water.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    x_gj = xg - self.water.x[j]
+                    r2 = x_gj.norm_sqr()
+                    if r2 < self.support2:
+                        rho_j = self.water.rho[j]
+                        wt = boundary.shepard_weight(self.w(ti.sqrt(r2), self.h),
+                                                     self.water.mass[j] / rho_j)
+                        weight_sum += wt
+                        pressure_sum += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
+                        pressure_sum += boundary.adami_hydrostatic_term(rho_j, x_gj, prm.gravity,
+                                                                        wt)
+            p = 0.0
+            if weight_sum > 0.0:
+                p = ti.max(pressure_sum / weight_sum, 0.0) if ti.static(CLAMP) else pressure_sum / weight_sum
+            self.walls.p[g] = p
+            self.walls.rho[g] = prm.rho0 + p / (prm.c0 * prm.c0)
+
+    @ti.kernel
+    def water_shear_stress(self, n: ti.i32):
+        """E21 velocity gradient over the water (free slip: walls left out), then
+        τ = 2 μ ė (E10–E11)."""
+        for i in range(n):
+            xi, vi = self.water.x[i], self.water.v[i]
+            cx, cy = self.grid.cell_coords(xi)
+            grad_v = ti.Matrix.zero(self.real, 2, 2)
+            for dy in range(-self.grid.reach, self.grid.reach + 1):
+                begin, end = self.water.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    x_ij = xi - self.water.x[j]
+                    r2 = x_ij.norm_sqr()
+                    if r2 < self.support2 and j != i:
+                        grad_w = self._grad_w(x_ij, ti.sqrt(r2))
+                        volume_j = self.water.mass[j] / self.water.rho[j]
+                        grad_v += fluid.velocity_gradient_term(volume_j, self.water.v[j] - vi,
+                                                               grad_w)
+            self.water.tau[i] = fluid.newtonian_shear_stress(grad_v, self.params[None].mu)
+
+    @ti.kernel
+    def water_rates(self, n: ti.i32):
+        """dρ/dt and dv/dt of each water particle in one loop over its neighbours:
+        continuity and momentum (E2) with the linear EOS (E8), Monaghan's artificial
+        viscosity (E3–E6), δ-SPH diffusion (E12–E13) among water only, laminar
+        viscosity (E10–E11 or Morris 1997), and the ghost walls (free slip: pressure
+        and continuity only, Adami et al. 2012; walls are at rest). Against a wall both
+        pressures are taken ≥ 0: a wall pushes water and never pulls it, so the
+        tensile pressure of a thin run-up sheet cannot glue it to the wall."""
+        self.max_speed2[None] = 0.0
+        self.max_accel2[None] = 0.0
+        for i in range(n):
+            prm = self.params[None]
+            xi, vi, rho_i = self.water.x[i], self.water.v[i], self.water.rho[i]
+            p_i = fluid.linear_eos_pressure(rho_i, prm.rho0, prm.c0)
+            tau_i = ti.Matrix.zero(self.real, 2, 2)
+            if ti.static(self.viscosity == "newtonian_stress"):
+                tau_i = self.water.tau[i]
+            cx, cy = self.grid.cell_coords(xi)
+            acc = prm.gravity
+            drho, diffusion = 0.0, 0.0
+            for dy in range(-self.grid.reach, self.grid.reach + 1):
+                begin, end = self.water.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    x_ij = xi - self.water.x[j]
+                    r2 = x_ij.norm_sqr()
+                    if r2 < self.support2 and j != i:
+                        r = ti.sqrt(r2)
+                        grad_w = self._grad_w(x_ij, r)
+                        rho_j, mass_j = self.water.rho[j], self.water.mass[j]
+                        volume_j = mass_j / rho_j
+                        v_ij = vi - self.water.v[j]
+                        p_j = fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0)
+                        drho += fluid.continuity_term(rho_i, volume_j, v_ij, grad_w)
+                        acc += fluid.pressure_acceleration(p_i, p_j, rho_i, rho_j, mass_j, grad_w)
+                        pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, self.h, prm.c0,
+                                                  0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
+                        acc -= mass_j * pi_ij * grad_w
+                        if ti.static(self.use_diffusion):
+                            rho_h_ji = 0.0
+                            if ti.static(self.use_fourtakas):
+                                rho_h_ji = fluid.hydrostatic_density_difference(
+                                    x_ij, prm.gravity, prm.rho0, prm.c0)
+                            diffusion += fluid.delta_sph_term(rho_i, rho_j, rho_h_ji, x_ij, r2,
+                                                              self.h, volume_j, grad_w)
+                        if ti.static(self.viscosity == "newtonian_stress"):
+                            acc += fluid.stress_acceleration(tau_i, self.water.tau[j], rho_i,
+                                                             rho_j, mass_j, grad_w)
+                        if ti.static(self.viscosity == "morris1997"):
+                            acc += fluid.morris_viscous_acceleration(
+                                prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
+            if ti.static(self.has_walls):
+                # The wall's normal as the water particle sees it (towards the wall).
+                toward_wall = ti.Vector.zero(self.real, 2)
+                for dy in range(-self.grid.reach, self.grid.reach + 1):
+                    begin, end = self.walls.cells.row_range(cx, cy, dy)
+                    for g in range(begin, end):
+                        x_ig = xi - self.walls.x[g]
+                        r2 = x_ig.norm_sqr()
+                        if r2 < self.support2:
+                            volume_g = self.walls.mass[g] / self.walls.rho[g]
+                            toward_wall += volume_g * self._grad_w(x_ig, ti.sqrt(r2))
+                v_ig = boundary.free_slip_relative_velocity(vi, toward_wall)
+                p_wall_i = ti.max(p_i, 0.0) if ti.static(CLAMP) else p_i    # walls push water, never pull it
+                for dy in range(-self.grid.reach, self.grid.reach + 1):
+                    begin, end = self.walls.cells.row_range(cx, cy, dy)
+                    for g in range(begin, end):
+                        x_ig = xi - self.walls.x[g]
+                        r2 = x_ig.norm_sqr()
+                        if r2 < self.support2:
+                            grad_w = self._grad_w(x_ig, ti.sqrt(r2))
+                            rho_g, mass_g = self.walls.rho[g], self.walls.mass[g]
+                            drho += fluid.continuity_term(rho_i, mass_g / rho_g, v_ig, grad_w)
+                            acc += fluid.pressure_acceleration(p_wall_i, self.walls.p[g], rho_i,
+                                                               rho_g, mass_g, grad_w)
+                            if ti.static(self.wall_viscosity):
+                                pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, self.h, prm.c0,
+                                                          0.5 * (rho_i + rho_g), prm.alpha,
+                                                          prm.beta)
+                                acc -= mass_g * pi_ig * grad_w
+            if ti.static(self.use_diffusion):
+                drho += prm.delta * self.h * prm.c0 * diffusion
+            self.water.dv[i] = acc
+            self.water.drho[i] = drho
+            ti.atomic_max(self.max_speed2[None], vi.norm_sqr())    # for the next dt (E33)
+            ti.atomic_max(self.max_accel2[None], acc.norm_sqr())
+
+    @ti.func
+    def _finite(self, value):
+        """True unless value is NaN or ±inf; checks the exponent bits, which fast-math
+        cannot optimise away as it can ``x != x``."""
+        ok = True
+        if ti.static(self.real == ti.f64):
+            ok = (ti.bit_cast(ti.cast(value, ti.f64), ti.u64) & ti.u64(0x7FF0000000000000)) \
+                != ti.u64(0x7FF0000000000000)
+        else:
+            ok = (ti.bit_cast(ti.cast(value, ti.f32), ti.u32) & ti.u32(0x7F800000)) \
+                != ti.u32(0x7F800000)
+        return ok
+
+    @ti.kernel
+    def water_leapfrog(self, n: ti.i32):
+        """E32 leap-frog with a variable step: v^{n+1/2} = v^{n-1/2} + ½(dt_{n-1} + dt_n) a^n,
+        the same for ρ, x^{n+1} = x^n + dt_n v^{n+1/2}; then the values at t_{n+1} that
+        the next step's passes see are predicted, v^{n+1} = v^{n+1/2} + ½ dt_n a^n (and ρ),
+        as in Bui et al. (2008). (Evaluating the rates with the half-step values
+        themselves would advance the acoustic pair (ρ, v) by forward Euler, which grows.)
+        dt_n = min(C h / (c_f0 + max|v|) (E33), C_f sqrt(h / max|a|), the viscous limit).
+        Then the stability checks."""
+        prm = self.params[None]
+        dt = prm.cfl * self.h / (prm.c0 + ti.sqrt(self.max_speed2[None]))
+        amax = ti.sqrt(self.max_accel2[None])
+        if amax > 0.0:
+            dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
+        dt = ti.min(dt, prm.dt_viscous)
+        kick = 0.5 * (self.dt_prev[None] + dt)
+        self.dt[None] = dt
+        self.dt_prev[None] = dt
+        self.failure[None] = _NO_FAILURE
+        for i in range(n):
+            a, drho = self.water.dv[i], self.water.drho[i]
+            v_half = self.water.v_half[i] + kick * a
+            rho_half = self.water.rho_half[i] + kick * drho
+            x = self.water.x[i] + dt * v_half
+            v = v_half + 0.5 * dt * a
+            self.water.x[i] = x
+            self.water.v_half[i] = v_half
+            self.water.rho_half[i] = rho_half
+            self.water.v[i] = v
+            self.water.rho[i] = rho_half + 0.5 * dt * drho
+            code = 0
+            speed2 = v.norm_sqr()
+            if not (self._finite(speed2) and self._finite(x[0]) and self._finite(x[1])
+                    and self._finite(self.water.rho[i])):
+                code = 1
+            elif speed2 > prm.c0 * prm.c0:
+                code = 2
+            elif not (self.domain_lo[0] <= x[0] <= self.domain_hi[0]
+                      and self.domain_lo[1] <= x[1] <= self.domain_hi[1]):
+                code = 3
+            else:
+                for k in ti.static(range(len(self.solid_boxes))):
+                    lo, hi = ti.static(self.solid_boxes[k])
+                    if lo[0] < x[0] < hi[0] and lo[1] < x[1] < hi[1]:
+                        code = 4
+            if code != 0:
+                ti.atomic_min(self.failure[None], self.water.id[i] * 8 + code)
+
+    @ti.kernel
+    def _sample_probes(self, n_probes: ti.i32):
+        """Shepard average of the water pressure within 2h of each probe point."""
+        for k in range(n_probes):
+            prm = self.params[None]
+            xk = self.probe_x[k]
+            cx, cy = self.grid.cell_coords(xk)
+            weight_sum, pressure_sum = 0.0, 0.0
+            for dy in range(-self.grid.reach, self.grid.reach + 1):
+                begin, end = self.water.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    r2 = (xk - self.water.x[j]).norm_sqr()
+                    if r2 < self.support2:
+                        rho_j = self.water.rho[j]
+                        wt = self.w(ti.sqrt(r2), self.h) * self.water.mass[j] / rho_j
+                        weight_sum += wt
+                        pressure_sum += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
+            p = 0.0
+            if weight_sum > 0.0:
+                p = pressure_sum / weight_sum
+            self.probe_p[k] = p
+
+    # ----------------------------------------------------------- read-out
+    def sample_probes(self) -> np.ndarray:
+        """Probe pressures (Pa) at the current time, in config order."""
+        self._sample_probes(len(self.probe_names))
+        return self.probe_p.to_numpy()
+
+    def water_state(self) -> dict[str, np.ndarray]:
+        """Water fields in the scene's particle order, float64, with the pressure (E8)."""
+        s = self.water.gather("x", "v", "rho", "mass")
+        s = {k: v.astype(np.float64) for k, v in s.items()}
+        prm = self.params[None]
+        s["p"] = prm.c0 ** 2 * (s["rho"] - prm.rho0)
+        return s
+
+    def wall_state(self) -> dict[str, np.ndarray]:
+        if self.walls is None:
+            return {"x": np.zeros((0, 2)), "p": np.zeros(0)}
+        return {k: v.astype(np.float64) for k, v in self.walls.gather("x", "p", "rho").items()}
+
+
+def _np(real):
+    return np.float64 if real == ti.f64 else np.float32

@@ -1,0 +1,148 @@
+"""Error metrics of a finished run against the reference data its config names.
+
+Reads the run folder (probes.csv, series.csv, the last frame), so a run can be
+evaluated again later (``taichi-sph validate RUN_DIR``) without re-running it.
+numpy only; the plots are written by ``write_plots``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..config.schema import SceneConfig
+from . import metrics, plots
+from .reference import load_series
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """A numeric CSV with a header as columns of float arrays."""
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
+    return {name: data[:, k] for k, name in enumerate(header)}
+
+
+def last_frame(run_dir: Path) -> dict[str, np.ndarray]:
+    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
+    if not frames:
+        raise FileNotFoundError(f"{run_dir}/frames holds no frame_*.npz")
+    with np.load(frames[-1]) as data:
+        return {k: data[k] for k in data.files}
+
+
+def _gravity(cfg: SceneConfig) -> float:
+    return math.hypot(*cfg.numerics.gravity)
+
+
+def _normalised_probes(cfg: SceneConfig, run_dir: Path):
+    """T = t sqrt(g/H) and P = p/(ρ g H) of every compared probe."""
+    v = cfg.validation
+    g, rho0, height = _gravity(cfg), cfg.materials.water.density, v.reference_height
+    probes = read_csv(run_dir / "probes.csv")
+    t = probes["time_s"] * math.sqrt(g / height)
+    out = {}
+    for ref in v.probes:
+        out[ref.probe] = (t, probes[f"{ref.probe}_p_Pa"] / (rho0 * g * height), ref)
+    return out
+
+
+def _front(cfg: SceneConfig, run_dir: Path):
+    """Martin & Moyce front Z = (x_f - x_0)/a against T = t sqrt(2g/a) (n² = 2)."""
+    fr = cfg.validation.front
+    series = read_csv(run_dir / "series.csv")
+    a = fr.column_width
+    T = series["time_s"] * math.sqrt(2.0 * _gravity(cfg) / a)
+    Z = (series["front_x_m"] - fr.origin_x) / a
+    keep = np.concatenate([[True], np.diff(T) > 0])
+    return T[keep], Z[keep]
+
+
+def _hydrostatic(cfg: SceneConfig, run_dir: Path) -> dict:
+    """Still water: largest speed over sqrt(gH), particles that left the tank, and the
+    pressure along the depth (layers of Δx, below the top ``skip_top_layers``) against ρgh."""
+    hc, dx = cfg.validation.hydrostatic, cfg.numerics.dx
+    g, rho0 = _gravity(cfg), cfg.materials.water.density
+    series = read_csv(run_dir / "series.csv")
+    frame = last_frame(run_dir)
+    x, p = frame["x"], frame["p"]
+    scale = math.sqrt(g * hc.depth)
+    out = {"max_speed_over_sqrt_gH": float(np.max(series["max_speed_m_s"]) / scale),
+           "final_max_speed_over_sqrt_gH": float(series["max_speed_m_s"][-1] / scale),
+           "t_sqrt_g_over_H": float(series["time_s"][-1] * math.sqrt(g / hc.depth))}
+    if cfg.tank is not None:
+        (x0, y0), (x1, _) = cfg.tank.min, cfg.tank.max
+        outside = (x[:, 0] < x0) | (x[:, 0] > x1) | (x[:, 1] < y0) | (x[:, 1] > y0 + hc.depth + dx)
+        out["particles_left"] = int(np.count_nonzero(outside))
+        bottom = y0
+    else:
+        bottom = float(np.min(x[:, 1])) - 0.5 * dx
+    depth_below_top = bottom + hc.depth - x[:, 1]
+    layer = np.floor(depth_below_top / dx).astype(int)
+    errors, depths = [], []
+    for k in range(hc.skip_top_layers, int(np.max(layer)) + 1):
+        sel = layer == k
+        if not np.any(sel):
+            continue
+        depth = float(np.mean(depth_below_top[sel]))
+        expected = rho0 * g * depth
+        errors.append(abs(float(np.mean(p[sel])) - expected) / expected)
+        depths.append(depth)
+    below = layer >= hc.skip_top_layers
+    particle_error = np.abs(p[below] - rho0 * g * depth_below_top[below]) / (rho0 * g * hc.depth)
+    out.update({"layer_pressure_max_rel_error": float(max(errors)),
+                "layer_pressure_mean_rel_error": float(np.mean(errors)),
+                "particle_pressure_rms_error_over_rho_g_H": float(np.sqrt(np.mean(particle_error ** 2))),
+                "layers_compared": len(errors)})
+    return out
+
+
+def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
+    """Every metric the config's [validation] asks for, as plain numbers."""
+    run_dir = Path(run_dir)
+    v = cfg.validation
+    out: dict = {}
+    if v.probes:
+        out["probes"] = {}
+        for name, (T, P, ref) in _normalised_probes(cfg, run_dir).items():
+            ref_T, ref_P = load_series(ref.reference)
+            cmp = metrics.compare_pressure(T, P, ref_T, ref_P)
+            out["probes"][name] = {"reference": ref.reference, **cmp}
+    if v.front is not None:
+        T, Z = _front(cfg, run_dir)
+        out["front"] = {}
+        for ref in v.front.references:
+            ref_T, ref_Z = load_series(ref)
+            out["front"][ref] = metrics.front_rmse(T, Z, ref_T, ref_Z)
+    if v.hydrostatic is not None:
+        out["hydrostatic"] = _hydrostatic(cfg, run_dir)
+    series = read_csv(run_dir / "series.csv")
+    e = series["total_J"]
+    scale = max(abs(e[0]), 1e-30)
+    out["energy"] = {"initial_J": float(e[0]), "final_J": float(e[-1]),
+                     "largest_rise_over_initial": float(np.max(e - e[0]) / scale),
+                     "largest_step_rise_over_initial": float(np.max(np.diff(e), initial=0.0) / scale),
+                     "n_water_min": int(np.min(series["n_water"])),
+                     "n_water_max": int(np.max(series["n_water"]))}
+    return out
+
+
+def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
+    """Overlay plots of simulation and reference for each compared quantity."""
+    run_dir = Path(run_dir)
+    v = cfg.validation
+    written = []
+    label = f"taichi-sph, Δx = {cfg.numerics.dx:g} m"
+    for name, (T, P, ref) in (_normalised_probes(cfg, run_dir).items() if v.probes else []):
+        written.append(plots.plot_pressure(
+            run_dir / f"pressure_{name}.png", {f"{label}, {name}": (T, P)},
+            {ref.label: load_series(ref.reference)}, f"{cfg.case.name}: wall pressure {name}"))
+    if v.front is not None:
+        written.append(plots.plot_front(
+            run_dir / "front.png", {label: _front(cfg, run_dir)},
+            {Path(r).stem: load_series(r) for r in v.front.references},
+            f"{cfg.case.name}: surge front"))
+    return written

@@ -1,0 +1,120 @@
+"""Validation figures: wall pressure, surge front and convergence, written as PNG files.
+
+Figures are built with matplotlib's object API (``Figure`` with the Agg canvas), not pyplot, so
+no global backend is set or needed: the functions run headless, in tests and on servers, and
+leave the caller's matplotlib state alone.
+"""
+
+import pathlib
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+Series = tuple[ArrayLike, ArrayLike]
+
+_DPI = 120
+
+
+def _new_axes(title: str, xlabel: str, ylabel: str) -> tuple[Figure, Axes]:
+    """A figure with one labelled, gridded axes."""
+    fig = Figure(figsize=(7.0, 4.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def _save(fig: Figure, path: str | pathlib.Path) -> pathlib.Path:
+    """Write the figure as PNG at the validation resolution, creating the folder."""
+    out = pathlib.Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out, format="png", dpi=_DPI)
+    return out
+
+
+def plot_pressure(
+    path: str | pathlib.Path,
+    sim_series: Mapping[str, Series],
+    ref_series: Mapping[str, Series],
+    title: str,
+    plateau: tuple[float, float] = (3.5, 4.5),
+) -> pathlib.Path:
+    """Normalised wall pressure P(T): simulations as lines, experiments as markers.
+
+    The plateau window over which ``pressure_metrics`` averages is shaded, so the figure shows
+    what the reported plateau value measures. Returns the PNG path.
+    """
+    fig, ax = _new_axes(title, r"$T = t\,\sqrt{g/H}$", r"$P = p/(\rho g H)$")
+    ax.axvspan(*plateau, color="0.85", alpha=0.5, label="plateau window")
+    for label, (t, p) in ref_series.items():
+        ax.plot(np.asarray(t), np.asarray(p), linestyle="none", marker="o", markersize=3,
+                markerfacecolor="none", label=label)
+    for label, (t, p) in sim_series.items():
+        ax.plot(np.asarray(t), np.asarray(p), linewidth=1.2, label=label)
+    ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def plot_front(
+    path: str | pathlib.Path,
+    sim_series: Mapping[str, Series],
+    ref_series: Mapping[str, Series],
+    title: str,
+) -> pathlib.Path:
+    """Surge front Z(T) in Martin & Moyce variables, with the Ritter solution as a bound.
+
+    Simulations are lines, measurements markers. The dashed line is Ritter's inviscid front
+    Z = 1 + 2T (reference/dam_break_front/RITTER_FORMULA.txt), an upper bound that measured
+    fronts stay below. Returns the PNG path.
+    """
+    fig, ax = _new_axes(title, r"$T = t\,\sqrt{2g/a}$", r"$Z = x/a$")
+    t_max = 0.0
+    for label, (t, z) in ref_series.items():
+        t_arr = np.asarray(t, dtype=float)
+        t_max = max(t_max, float(np.max(t_arr)))
+        ax.plot(t_arr, np.asarray(z), linestyle="none", marker="o", markersize=4,
+                markerfacecolor="none", label=label)
+    for label, (t, z) in sim_series.items():
+        t_arr = np.asarray(t, dtype=float)
+        t_max = max(t_max, float(np.max(t_arr)))
+        ax.plot(t_arr, np.asarray(z), linewidth=1.2, label=label)
+    z_max = ax.get_ylim()[1]
+    t_ritter = np.array([0.0, t_max])
+    ax.plot(t_ritter, 1.0 + 2.0 * t_ritter, "k--", linewidth=1.0,
+            label="Ritter 1892: Z = 1 + 2T (upper bound)")
+    ax.set_xlim(0.0, t_max)
+    ax.set_ylim(0.0, z_max)
+    ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def plot_convergence(
+    path: str | pathlib.Path,
+    dx_values: Sequence[float],
+    errors: Mapping[str, Sequence[float]],
+    title: str,
+    x_label: str = r"$\Delta x$ [m]",
+) -> pathlib.Path:
+    """Errors against resolution on log-log axes, one line with markers per error measure.
+
+    ``dx_values`` may be Δx or H/Δx; ``x_label`` says which. Every error list must have one
+    value per resolution. Returns the PNG path.
+    """
+    dx = np.asarray(dx_values, dtype=float)
+    fig, ax = _new_axes(title, x_label, "error")
+    for label, values in errors.items():
+        err = np.asarray(values, dtype=float)
+        if err.shape != dx.shape:
+            raise ValueError(f"errors[{label!r}] has {err.size} values for {dx.size} resolutions")
+        ax.loglog(dx, err, marker="o", label=label)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    return _save(fig, path)

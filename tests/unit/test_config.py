@@ -1,0 +1,417 @@
+"""Tests of the strict scene-config loader (taichi_sph.config): the shipped configs, the round
+trip of the resolved config through the TOML writer, one test per kind of bad input, ``--set``
+overrides, file errors, and that ``taichi-sph check`` runs without importing taichi.
+
+Nothing here runs a simulation; the only subprocesses are two ``taichi-sph check`` calls.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from taichi_sph.config.loader import (ConfigError, apply_overrides, config_from_dict,
+                                      config_to_dict, load_config, parse_override)
+from taichi_sph.config.schema import SceneConfig
+from taichi_sph.io.toml_writer import dumps
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIGS = REPO / "configs"
+DAM_BREAK = CONFIGS / "dam_break.toml"
+SHIPPED = sorted(CONFIGS.glob("**/*.toml"))
+
+with DAM_BREAK.open("rb") as _f:
+    DAM_RAW = tomllib.load(_f)
+
+
+def _dam_raw() -> dict:
+    """A fresh, deep copy of dam_break's raw TOML dict, safe to modify."""
+    return copy.deepcopy(DAM_RAW)
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(REPO).as_posix()
+
+
+# ---------------------------------------------------------------- shipped configs
+def test_shipped_configs_are_found():
+    names = {_rel(p) for p in SHIPPED}
+    assert {"configs/dam_break.toml", "configs/martin_moyce.toml",
+            "configs/checks/hydrostatic_tank.toml"} <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=_rel)
+def test_shipped_config_loads(path):
+    cfg = load_config(path)
+    assert isinstance(cfg, SceneConfig)
+    assert cfg.case.name == path.stem
+    assert cfg.numerics.dx > 0
+    assert len(cfg.bodies) >= 1
+    assert cfg.materials.water is not None
+
+
+def test_dam_break_values_and_defaults():
+    cfg = load_config(DAM_BREAK)
+    assert cfg.run.end_time == 1.75
+    assert cfg.numerics.dx == 0.015
+    assert cfg.numerics.kernel == "cubic_spline"
+    assert cfg.numerics.gravity == (0.0, -9.81)          # default
+    assert cfg.materials.water.density == 1000.0
+    assert cfg.materials.water.sound_speed == 0.0        # default: derived from E9
+    assert cfg.domain.min == (-0.1, -0.1) and isinstance(cfg.domain.min, tuple)
+    assert cfg.bodies[0].name == "column" and cfg.bodies[0].max == (1.2, 0.6)
+    assert [p.name for p in cfg.probes] == ["P1", "P2"]
+    assert [p.probe for p in cfg.validation.probes] == ["P1", "P2"]
+    assert cfg.walls == ()
+    assert cfg.validation.front is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.run.end_time = 2.0  # type: ignore[misc]
+
+
+def test_unmodified_copy_of_dam_break_loads():
+    # The bad-input tests below start from this dict: it must be valid as it is.
+    cfg = config_from_dict(_dam_raw(), source="dam_break.toml")
+    assert cfg == load_config(DAM_BREAK)
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=_rel)
+def test_resolved_config_round_trips_through_toml(path):
+    cfg = load_config(path)
+    text = dumps(config_to_dict(cfg))
+    again = config_from_dict(tomllib.loads(text), source="round-trip")
+    assert again == cfg
+    # The resolved config holds every key, defaults included, so it is a fixed point.
+    assert dumps(config_to_dict(again)) == text
+    assert "h_over_dx" in text and "sound_speed" in text
+
+
+# ---------------------------------------------------------------- bad inputs
+def _set(*path, value):
+    """A mutation setting raw[path[0]][path[1]]... = value (ints index arrays)."""
+    def mutate(raw):
+        node = raw
+        for part in path[:-1]:
+            node = node[part]
+        node[path[-1]] = value
+    return mutate
+
+
+def _del(*path):
+    def mutate(raw):
+        node = raw
+        for part in path[:-1]:
+            node = node[part]
+        del node[path[-1]]
+    return mutate
+
+
+def _both(*mutations):
+    def mutate(raw):
+        for m in mutations:
+            m(raw)
+    return mutate
+
+
+def _add_body(name, lo, hi):
+    def mutate(raw):
+        raw["bodies"].append({"name": name, "phase": "water", "min": lo, "max": hi})
+    return mutate
+
+
+# (id, mutation of dam_break's raw dict, dotted key of the error, the bad value as the message
+# shows it, a phrase of the expectation)
+BAD_INPUTS = [
+    # unknown keys
+    ("unknown top-level key, near miss", _set("numeric", value={"dx": 0.01}),
+     "numeric", "{'dx': 0.01}", "did you mean 'numerics'?"),
+    ("unknown top-level key", _set("colour", value="blue"),
+     "colour", "'blue'", "no such key (valid keys: case, run, numerics"),
+    ("unknown nested key, near miss", _set("numerics", "dxx", value=0.015),
+     "numerics.dxx", "0.015", "did you mean 'dx'?"),
+    ("unknown key two tables deep", _set("materials", "water", "densty", value=1000.0),
+     "materials.water.densty", "1000.0", "did you mean 'density'?"),
+    ("unknown key in an array of tables", _set("bodies", 0, "velocty", value=[0.0, 0.0]),
+     "bodies[0].velocty", "[0.0, 0.0]", "did you mean 'velocity'?"),
+    # missing required keys
+    ("missing material constant", _del("materials", "water", "density"),
+     "materials.water.density", "(missing)", "a number: reference density"),
+    ("missing case name", _del("case", "name"),
+     "case.name", "(missing)", "a string"),
+    ("missing bodies", _del("bodies"),
+     "bodies", "(missing)", "an array of tables"),
+    # wrong types
+    ("string for a number", _set("numerics", "dx", value="0.015"),
+     "numerics.dx", "'0.015'", "a number"),
+    ("bool for a number", _set("numerics", "dx", value=True),
+     "numerics.dx", "True", "a number"),
+    ("3-element array for a 2-vector", _set("domain", "min", value=[-0.1, -0.1, 0.0]),
+     "domain.min", "[-0.1, -0.1, 0.0]", "an array of 2 numbers"),
+    ("number for a 2-vector", _set("domain", "min", value=-0.1),
+     "domain.min", "-0.1", "an array of 2 numbers"),
+    ("string inside a 2-vector", _set("domain", "min", value=[-0.1, "a"]),
+     "domain.min[1]", "'a'", "a number"),
+    ("integer for a table", _set("numerics", value=5),
+     "numerics", "5", "a table"),
+    ("number for a nested table", _set("materials", "water", value=1000.0),
+     "materials.water", "1000.0", "a table"),
+    ("table for an array of tables",
+     _set("bodies", value={"name": "column", "phase": "water", "min": [0.0, 0.0],
+                           "max": [1.2, 0.6]}),
+     "bodies", "'name': 'column'", "an array of tables"),
+    ("float for an integer", _set("run", "max_steps", value=1.5),
+     "run.max_steps", "1.5", "an integer"),
+    ("integer for a bool", _set("tank", "lid", value=1),
+     "tank.lid", "1", "true or false"),
+    ("integer for a string", _set("case", "name", value=5),
+     "case.name", "5", "a string"),
+    # non-finite numbers
+    ("infinite spacing", _set("numerics", "dx", value=math.inf),
+     "numerics.dx", "inf", "a finite number"),
+    ("nan spacing", _set("numerics", "dx", value=math.nan),
+     "numerics.dx", "nan", "a finite number"),
+    ("infinite vector component", _set("numerics", "gravity", value=[0.0, -math.inf]),
+     "numerics.gravity[1]", "-inf", "a finite number"),
+    # ranges
+    ("zero spacing", _set("numerics", "dx", value=0.0),
+     "numerics.dx", "0.0", "a positive particle spacing"),
+    ("negative spacing", _set("numerics", "dx", value=-0.015),
+     "numerics.dx", "-0.015", "a positive particle spacing"),
+    ("negative viscosity", _set("materials", "water", "dynamic_viscosity", value=-1.0e-3),
+     "materials.water.dynamic_viscosity", "-0.001", "a dynamic viscosity ≥ 0"),
+    ("zero end_time", _set("run", "end_time", value=0.0),
+     "run.end_time", "0.0", "a positive time"),
+    ("negative end_time", _set("run", "end_time", value=-1.0),
+     "run.end_time", "-1.0", "a positive time"),
+    ("cfl above 1", _set("numerics", "cfl", value=1.5),
+     "numerics.cfl", "1.5", "a coefficient in (0, 1]"),
+    ("zero cfl", _set("numerics", "cfl", value=0.0),
+     "numerics.cfl", "0.0", "a coefficient in (0, 1]"),
+    # names from a registry
+    ("kernel typo", _set("numerics", "kernel", value="cubic_splin"),
+     "numerics.kernel", "'cubic_splin'", "did you mean 'cubic_spline'?"),
+    ("bad arch", _set("run", "arch", value="gpu"),
+     "run.arch", "'gpu'", "one of 'cpu', 'cuda', 'vulkan', 'auto'"),
+    ("f64 on vulkan", _both(_set("run", "arch", value="vulkan"),
+                            _set("run", "precision", value="f64")),
+     "run.precision", "'f64'", "f32 on the vulkan backend"),
+    # geometry
+    ("domain max below min", _set("domain", "max", value=[-0.2, 2.2]),
+     "domain.max", "-0.2, 2.2", "a corner above and right of domain.min"),
+    ("body outside the domain", _set("bodies", 0, "max", value=[1.2, 2.5]),
+     "bodies[0]", "[0.0, 0.0], [1.2, 2.5]", "a body inside the domain"),
+    ("body overlapping the left tank wall", _set("bodies", 0, "min", value=[-0.03, 0.0]),
+     "bodies[0]", "[-0.03, 0.0], [1.2, 0.6]", "a body clear of the wall tank.left"),
+    ("body overlapping the tank floor", _set("bodies", 0, "min", value=[0.0, -0.02]),
+     "bodies[0]", "[0.0, -0.02], [1.2, 0.6]", "a body clear of the wall tank.floor"),
+    ("two overlapping bodies", _add_body("second", [1.0, 0.0], [1.5, 0.5]),
+     "bodies[1]", "[1.0, 0.0], [1.5, 0.5]", "a body clear of bodies[0] (column)"),
+    ("body thinner than dx", _set("bodies", 0, "max", value=[1.2, 0.01]),
+     "bodies[0].max", "1.2, 0.01", "a body at least one spacing"),
+    ("body max below min", _set("bodies", 0, "max", value=[-0.5, 0.6]),
+     "bodies[0].max", "-0.5, 0.6", "a corner above and right of bodies[0].min"),
+    ("no bodies", _set("bodies", value=[]),
+     "bodies", "[]", "at least one [[bodies]] table"),
+    # names and cross references
+    ("duplicate body names", _add_body("column", [2.0, 0.0], [2.5, 0.5]),
+     "bodies[1].name", "'column'", "a name not used by another of bodies"),
+    ("duplicate probe names", _set("probes", 1, "name", value="P1"),
+     "probes[1].name", "'P1'", "a name not used by another of probes"),
+    ("probe outside the domain", _set("probes", 0, "position", value=[3.5, 0.16]),
+     "probes[0].position", "3.5, 0.16", "a point inside the domain"),
+    ("validation probe that does not exist", _set("validation", "probes", 0, "probe", value="P3"),
+     "validation.probes[0].probe", "'P3'", "one of the probes: ['P1', 'P2']"),
+    ("validation reference file that does not exist",
+     _set("validation", "probes", 1, "reference", value="dam_break_pressure/no_such_file.csv"),
+     "validation.probes[1].reference", "'dam_break_pressure/no_such_file.csv'",
+     "a file inside taichi_sph/reference/"),
+    ("validation reference outside the reference folder",
+     _set("validation", "probes", 0, "reference", value="../config/schema.py"),
+     "validation.probes[0].reference", "'../config/schema.py'",
+     "a file inside taichi_sph/reference/"),
+    ("validation probes without a reference height", _set("validation", "reference_height",
+                                                           value=0.0),
+     "validation.reference_height", "0.0", "the normalisation height H > 0"),
+    ("water bodies without [materials.water]", _del("materials", "water"),
+     "materials.water", "None", "a [materials.water] table: the scene has water bodies"),
+]
+
+
+@pytest.mark.parametrize("mutate, key, shown, phrase", [row[1:] for row in BAD_INPUTS],
+                         ids=[row[0] for row in BAD_INPUTS])
+def test_bad_input_is_rejected_naming_the_key(mutate, key, shown, phrase):
+    raw = _dam_raw()
+    mutate(raw)
+    assert raw != DAM_RAW  # the mutation changed something
+    with pytest.raises(ConfigError) as info:
+        config_from_dict(raw, source="dam_break.toml")
+    err = info.value
+    message = str(err)
+    assert err.key == key, message
+    assert message.startswith(f"config error in dam_break.toml: {key} = "), message
+    assert shown in message, message
+    assert phrase in message, message
+    assert err.source == "dam_break.toml"
+
+
+def test_far_unknown_key_gets_no_suggestion():
+    raw = _dam_raw()
+    raw["colour"] = "blue"
+    with pytest.raises(ConfigError, match="no such key") as info:
+        config_from_dict(raw)
+    assert "did you mean" not in str(info.value)
+
+
+def test_inf_literal_in_a_toml_file_is_rejected(tmp_path):
+    text = DAM_BREAK.read_text(encoding="utf-8")
+    assert "dx = 0.015" in text
+    bad = tmp_path / "dam_break.toml"
+    bad.write_text(text.replace("dx = 0.015", "dx = inf", 1), encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_config(bad)
+    assert info.value.key == "numerics.dx"
+    assert "inf" in str(info.value) and "a finite number" in str(info.value)
+    assert "dam_break.toml" in str(info.value)
+
+
+def test_loading_does_not_modify_the_raw_dict():
+    raw = _dam_raw()
+    config_from_dict(raw)
+    assert raw == DAM_RAW
+
+
+# ---------------------------------------------------------------- --set overrides
+def test_overrides_are_parsed_as_toml():
+    cfg = load_config(DAM_BREAK, ["run.end_time=0.5", "numerics.kernel=wendland_c2",
+                                  "bodies.0.max=[1.0, 0.5]"])
+    assert cfg.run.end_time == 0.5 and isinstance(cfg.run.end_time, float)
+    assert cfg.numerics.kernel == "wendland_c2"
+    assert cfg.bodies[0].max == (1.0, 0.5) and isinstance(cfg.bodies[0].max, tuple)
+    # untouched keys keep the file's values
+    assert cfg.numerics.dx == 0.015 and cfg.bodies[0].min == (0.0, 0.0)
+
+
+def test_override_integers_become_floats_and_tables_can_be_created():
+    cfg = load_config(DAM_BREAK, ["bodies.0.max=[1, 1]", "tank.lid=true",
+                                  "numerics.gravity=[0, -1]", "case.description=a = b"])
+    assert cfg.bodies[0].max == (1.0, 1.0) and all(type(v) is float for v in cfg.bodies[0].max)
+    assert cfg.tank.lid is True
+    assert cfg.numerics.gravity == (0.0, -1.0)
+    assert cfg.case.description == "a = b"
+
+
+@pytest.mark.parametrize("text, parts, value", [
+    ("run.end_time=0.5", ["run", "end_time"], 0.5),
+    ("run.max_steps=10", ["run", "max_steps"], 10),
+    ("tank.lid=true", ["tank", "lid"], True),
+    ("numerics.kernel=wendland_c2", ["numerics", "kernel"], "wendland_c2"),
+    ('numerics.kernel="wendland_c2"', ["numerics", "kernel"], "wendland_c2"),
+    (" bodies.0.max = [1.0, 0.5] ", ["bodies", "0", "max"], [1.0, 0.5]),
+    ("numerics.dx=inf", ["numerics", "dx"], math.inf),
+])
+def test_parse_override(text, parts, value):
+    got_parts, got_value = parse_override(text)
+    assert got_parts == parts
+    assert got_value == value and type(got_value) is type(value)
+
+
+@pytest.mark.parametrize("text", ["run.end_time", "=0.5", "run..end_time=0.5", "run.=1"])
+def test_malformed_override_is_rejected(text):
+    with pytest.raises(ConfigError):
+        parse_override(text)
+    with pytest.raises(ConfigError):
+        load_config(DAM_BREAK, [text])
+
+
+def test_apply_overrides_sets_raw_keys_and_indexes_arrays():
+    raw = _dam_raw()
+    out = apply_overrides(raw, ["bodies.0.max=[1.0, 0.5]", "run.end_time=0.5"])
+    assert out is raw
+    assert raw["bodies"][0]["max"] == [1.0, 0.5]
+    assert raw["run"]["end_time"] == 0.5
+
+
+@pytest.mark.parametrize("override, key, phrase", [
+    ("numerics.dx=-1", "numerics.dx", "a positive particle spacing"),
+    ("numerics.dx=0", "numerics.dx", "a positive particle spacing"),
+    ("numerics.dx=inf", "numerics.dx", "a finite number"),
+    ("numerics.dx=abc", "numerics.dx", "a number"),
+    ("numerics.dx=true", "numerics.dx", "a number"),
+    ("numerics.nope=1", "numerics.nope", "no such key"),
+    ("numerics.dxx=0.01", "numerics.dxx", "did you mean 'dx'?"),
+    ("numerics.kernel=cubic_splin", "numerics.kernel", "did you mean 'cubic_spline'?"),
+    ("run.end_time=0", "run.end_time", "a positive time"),
+    ("numerics.cfl=2", "numerics.cfl", "a coefficient in (0, 1]"),
+    ("bodies.0.max=[1, 1, 1]", "bodies[0].max", "an array of 2 numbers"),
+    ("bodies.0.max=[5.0, 0.6]", "bodies[0]", "a body inside the domain"),
+    ("bodies.5.max=[1, 1]", "bodies.5", "an index below 1"),
+    ("bodies.x.max=[1, 1]", "bodies.x", "an index below 1"),
+    ("bodies.0=1", "bodies[0]", "a table"),
+    ("numerics.dx.value=1", "numerics.dx", "a table to set a key in"),
+    ("probes.1.name=P1", "probes[1].name", "a name not used"),
+])
+def test_override_is_validated_like_the_file(override, key, phrase):
+    with pytest.raises(ConfigError) as info:
+        load_config(DAM_BREAK, [override])
+    assert info.value.key == key, str(info.value)
+    assert phrase in str(info.value), str(info.value)
+
+
+# ---------------------------------------------------------------- file errors
+def test_toml_syntax_error_names_the_file(tmp_path):
+    bad = tmp_path / "broken_scene.toml"
+    bad.write_text('[case\nname = "x"\n', encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_config(bad)
+    message = str(info.value)
+    assert "broken_scene.toml" in message
+    assert "valid TOML" in message
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    missing = tmp_path / "no_such_scene.toml"
+    with pytest.raises(ConfigError) as info:
+        load_config(missing)
+    assert "no_such_scene.toml" in str(info.value)
+    assert "an existing TOML file" in str(info.value)
+
+
+def test_directory_is_not_a_config(tmp_path):
+    with pytest.raises(ConfigError):
+        load_config(tmp_path)
+
+
+# ---------------------------------------------------------------- taichi-sph check
+def _run_python(*args):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH")
+                                     else "")
+    return subprocess.run([sys.executable, *args], cwd=REPO, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_check_does_not_import_taichi():
+    code = ("import sys; from taichi_sph.cli import main; "
+            "main(['check','configs/dam_break.toml']); print('taichi' in sys.modules)")
+    proc = _run_python("-c", code)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert lines[-1] == "False", proc.stdout
+    assert "water 3200" in proc.stdout
+    assert "chosen dt" in proc.stdout
+    assert "water_rates" in proc.stdout
+
+
+def test_check_with_a_bad_override_exits_2_naming_the_key():
+    proc = _run_python("-m", "taichi_sph", "check", "configs/dam_break.toml",
+                       "--set", "numerics.dx=-1")
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert "numerics.dx" in proc.stderr
+    assert "config error in dam_break.toml" in proc.stderr
+    assert proc.stdout == ""

@@ -1,0 +1,68 @@
+"""Smoothing kernels: normalisation, compact support, derivative and gradient sign."""
+import math
+
+import numpy as np
+import pytest
+
+KERNEL_NAMES = ["cubic_spline", "wendland_c2"]
+
+
+def _evaluate(ti, name, radii, h):
+    from taichi_sph.core.kernels import KERNELS
+    w_func, dw_func = KERNELS[name]
+    r = ti.field(ti.f64, shape=len(radii))
+    w = ti.field(ti.f64, shape=len(radii))
+    dw = ti.field(ti.f64, shape=len(radii))
+    r.from_numpy(np.asarray(radii, dtype=np.float64))
+
+    @ti.kernel
+    def run():
+        for i in r:
+            w[i] = w_func(r[i], h)
+            dw[i] = dw_func(r[i], h)
+
+    run()
+    return w.to_numpy(), dw.to_numpy()
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_kernel_integrates_to_one_in_2d(taichi_cpu_f64, name):
+    h = 0.013
+    r = np.linspace(0.0, 2.0 * h, 20001)
+    w, _ = _evaluate(taichi_cpu_f64, name, r, h)
+    integral = np.trapezoid(2.0 * math.pi * r * w, r)
+    assert integral == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_kernel_is_compact_and_decreasing(taichi_cpu_f64, name):
+    h = 0.02
+    r = np.linspace(0.0, 2.5 * h, 501)
+    w, dw = _evaluate(taichi_cpu_f64, name, r, h)
+    assert np.all(w[r >= 2.0 * h] == 0.0) and np.all(dw[r >= 2.0 * h] == 0.0)
+    assert np.all(w[r < 2.0 * h] > 0.0)
+    assert np.all(dw <= 0.0)
+    assert np.all(np.diff(w) <= 1e-12)
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_derivative_matches_finite_difference(taichi_cpu_f64, name):
+    h, eps = 0.01, 1e-7
+    r = np.linspace(0.05 * h, 1.95 * h, 97)
+    _, dw = _evaluate(taichi_cpu_f64, name, r, h)
+    w_plus, _ = _evaluate(taichi_cpu_f64, name, r + eps, h)
+    w_minus, _ = _evaluate(taichi_cpu_f64, name, r - eps, h)
+    fd = (w_plus - w_minus) / (2 * eps)
+    assert np.allclose(dw, fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(fd)))
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+def test_gradient_points_from_i_towards_j(taichi_cpu_f64, name):
+    """∇_i W_ij = (x_ij / r) dW/dr with x_ij = x_i - x_j: it points at j (MODEL.md)."""
+    h = 0.01
+    x_i, x_j = np.array([0.0, 0.0]), np.array([0.012, 0.005])
+    x_ij = x_i - x_j
+    r = np.linalg.norm(x_ij)
+    _, dw = _evaluate(taichi_cpu_f64, name, [r], h)
+    grad = x_ij / r * dw[0]
+    assert np.dot(grad, x_j - x_i) > 0.0
