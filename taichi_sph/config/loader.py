@@ -269,10 +269,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
         _require(_box_ok(wc.min, wc.max), f"walls[{i}].max", wc.max,
                  f"a corner above and right of walls[{i}].min = {list(wc.min)}", source)
         solids.append((f"walls[{i}] ({wc.name})", wc.min, wc.max))
-    for name, lo, hi in solids:
-        _require(_inside(lo, hi, dom.min, dom.max), name, [list(lo), list(hi)],
-                 f"a solid box inside the domain {list(dom.min)}–{list(dom.max)} "
-                 "(ghost layers included)", source)
+    # Ghost layers may reach past the domain (their depth follows Δx): the neighbour grid
+    # covers them anyway, and the domain only bounds where water may go.
 
     _require(len(cfg.bodies) > 0, "bodies", [], "at least one [[bodies]] table", source)
     _unique([b.name for b in cfg.bodies], "bodies", source)
@@ -310,6 +308,8 @@ def _check_validation(cfg: SceneConfig, source) -> None:
     if v.probes:
         _require(v.reference_height > 0, "validation.reference_height", v.reference_height,
                  "the normalisation height H > 0 in m when probes are compared", source)
+    _require(v.pressure_filter_T >= 0, "validation.pressure_filter_T", v.pressure_filter_T,
+             "a filter width ≥ 0 (0 compares the raw record)", source)
     for i, pr in enumerate(v.probes):
         _require(pr.probe in probe_names, f"validation.probes[{i}].probe", pr.probe,
                  f"one of the probes: {probe_names}", source)

@@ -73,10 +73,14 @@ class NumericsConfig:
         "δ-SPH density diffusion (E12–E13): none, molteni2009, or fourtakas2019 "
         "(diffuses the dynamic density ρ - ρ_H)", "fourtakas2019")
     delta: float = doc("δ coefficient of the density diffusion term E12", 0.1)
+    wall_artificial_viscosity: bool = doc(
+        "apply the water's artificial viscosity (E3–E6) against ghost walls too, to the normal "
+        "velocity only (the wall stays free-slip): it damps impacts on walls", True)
     laminar_viscosity: LaminarViscosity = doc(
-        "laminar viscosity: newtonian_stress (E10–E11, τ = 2μ ė from an SPH velocity "
-        "gradient), morris1997 (pairwise form, one neighbour pass), or none",
-        "newtonian_stress")
+        "laminar viscosity of E10–E11: morris1997 (Morris et al. 1997's pairwise form of "
+        "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "
+        "velocity gradient, as E10–E11 write it: one more neighbour pass, about 35% slower), "
+        "or none", "morris1997")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -168,6 +172,10 @@ class HydrostaticCheck:
 class ValidationConfig:
     reference_height: float = doc(
         "length H of the normalisation T = t·sqrt(g/H), P = p/(ρ g H), m", 0.0)
+    pressure_filter_T: float = doc(
+        "width, in T = t·sqrt(g/H), of the centred running mean applied to simulated probe "
+        "histories before they are compared (raw values are reported too): it removes the "
+        "acoustic ringing of the weakly compressible model, period ≈ 2H/c_f0", 0.1)
     probes: tuple[ProbeReference, ...] = doc("probe histories compared with reference series",
                                              factory=tuple)
     front: FrontReference | None = doc("front position compared with Martin & Moyce", None)

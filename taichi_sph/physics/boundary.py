@@ -17,18 +17,16 @@ def adami_hydrostatic_term(rho_j, x_gj, gravity, weight):
 
 
 @ti.func
-def free_slip_relative_velocity(v_i, toward_wall):
-    """v_i - v_g for a free-slip wall at rest: the ghost moves with the water along the
-    wall and not across it, so only the normal part (v_i·n) n is relative. A water
-    particle sliding along the wall then leaves its density unchanged; with v_g = 0
-    instead, sliding past the ghost lattice ripples the kernel sum by a few tenths of a
-    percent, which c_f0² turns into ±10 kPa of pressure noise. The normal part is
-    exactly what v_g = 0 gives, so approach and retreat stay consistent with the
-    ghost geometry. ``toward_wall`` is any vector along n (the solver passes
-    Σ_g V_g ∇_i W_ig); a zero vector gives zero."""
-    out = v_i * 0.0
-    norm2 = toward_wall.norm_sqr()
+def free_slip_ghost_velocity(v_interpolated, toward_water):
+    """Free-slip ghost velocity for a wall at rest: the water velocity interpolated at
+    the ghost, ṽ, with its normal part reversed, v_g = ṽ - 2 (ṽ·n) n. The tangential
+    flow field carries on into the wall (no shear, and a sliding particle's density is
+    left alone, where v_g = 0 would ripple it as it passes the ghost lattice), while
+    the normal flow is mirrored (no penetration). ``toward_water`` is any vector along
+    n; a zero vector leaves ṽ unchanged."""
+    out = v_interpolated
+    norm2 = toward_water.norm_sqr()
     if norm2 > 0.0:
-        n = toward_wall / ti.sqrt(norm2)
-        out = v_i.dot(n) * n
+        n = toward_water / ti.sqrt(norm2)
+        out = v_interpolated - 2.0 * v_interpolated.dot(n) * n
     return out

@@ -66,7 +66,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
         elif viscosity == "morris1997":
             terms.append("laminar viscosity, Morris 1997")
         if has_walls:
-            terms.append("ghost walls (free slip)")
+            terms.append("ghost walls (free slip" + (", normal artificial viscosity)"
+                                                     if n.wall_artificial_viscosity else ")"))
         passes.append(Pass("water_rates", "one fused neighbour loop: " + ", ".join(terms)))
         passes.append(Pass("water_leapfrog",
                            "leap-frog (E32), dt from the CFL, force and viscous limits (E33), "

@@ -29,13 +29,10 @@ from .plan import Plan
 FAILURES = {1: "a non-finite position or velocity (NaN/inf)",
             2: "a particle faster than the sound speed c_f0",
             3: "a particle outside the domain",
-            4: "a particle inside a wall"}
+            4: "a particle through a wall (past its first ghost layer)"}
 _NO_FAILURE = 2**31 - 1
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
-import os
-WALL_AV = bool(int(os.environ.get("WALL_AV", "0")))
-CLAMP = bool(int(os.environ.get("CLAMP", "1")))
 
 
 class InstabilityError(RuntimeError):
@@ -60,11 +57,19 @@ class Simulation:
         self.h = scene.h
         self.support2 = (SUPPORT * scene.h) ** 2
         self.w, self.dw = KERNELS[cfg.numerics.kernel]
-        self.grid = Grid(cfg.domain.min, cfg.domain.max, SUPPORT * scene.h, CELLS_PER_SUPPORT)
+        grid_lo, grid_hi = list(cfg.domain.min), list(cfg.domain.max)
+        for _, lo, hi in scene.solid_boxes:          # the ghosts may reach past the domain
+            grid_lo = [min(grid_lo[k], lo[k]) for k in range(2)]
+            grid_hi = [max(grid_hi[k], hi[k]) for k in range(2)]
+        self.grid = Grid(grid_lo, grid_hi, SUPPORT * scene.h, CELLS_PER_SUPPORT)
         self.domain_lo, self.domain_hi = tuple(cfg.domain.min), tuple(cfg.domain.max)
-        self.solid_boxes = [(tuple(lo), tuple(hi)) for _, lo, hi in scene.solid_boxes]
+        # A particle is "inside a wall" once it is past the first ghost layer, half a
+        # spacing behind the face: a centre on the face itself is still a fluid particle.
+        m = 0.5 * cfg.numerics.dx
+        self.solid_boxes = [((lo[0] + m, lo[1] + m), (hi[0] - m, hi[1] - m))
+                            for _, lo, hi in scene.solid_boxes]
         self.has_walls = plan.has_walls
-        self.wall_viscosity = WALL_AV
+        self.wall_viscosity = cfg.numerics.wall_artificial_viscosity
         self.use_diffusion = plan.density_diffusion != "none"
         self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
         self.viscosity = plan.laminar_viscosity
@@ -104,6 +109,7 @@ class Simulation:
             self.walls.add("mass", real, state=True)
             self.walls.add("p", real)
             self.walls.add("rho", real)
+            self.walls.add("v", real, (2,))
             self.walls.upload(x=scene.wall_x, mass=water.density * scene.wall_volume)
             self.walls.sort()
 
@@ -161,14 +167,20 @@ class Simulation:
 
     @ti.kernel
     def walls_from_water(self, n_walls: ti.i32):
-        """E30–E31: ghost pressure by Shepard interpolation of the water around it,
-        p_g = [Σ p_j W_gj V_j + g·Σ ρ_j (x_g - x_j) W_gj V_j] / Σ W_gj V_j
-        (the Adami et al. 2012 hydrostatic term), and ρ_g from the EOS (E8)."""
+        """E30–E31: ghost values by Shepard interpolation of the water around each ghost.
+        Pressure with the Adami et al. (2012) hydrostatic term,
+        p_g = [Σ p_j W_gj V_j + g·Σ ρ_j (x_g - x_j) W_gj V_j] / Σ W_gj V_j, and ρ_g from
+        the EOS (E8). Velocity for a free-slip wall at rest: the interpolated
+        water velocity ṽ with its normal part mirrored, v_g = ṽ - 2 (ṽ·n) n, n along
+        Σ_j V_j ∇_g W_gj (towards the water), so the water sees the wall's tangential
+        flow field continue and its normal flow reflected."""
         for g in range(n_walls):
             prm = self.params[None]
             xg = self.walls.x[g]
             cx, cy = self.grid.cell_coords(xg)
             weight_sum, pressure_sum = 0.0, 0.0
+            velocity_sum = ti.Vector.zero(self.real, 2)
+            toward_water = ti.Vector.zero(self.real, 2)
             for dy in range(-self.grid.reach, self.grid.reach + 1):
                 begin, end = self.water.cells.row_range(cx, cy, dy)
                 for j in range(begin, end):
@@ -176,17 +188,24 @@ class Simulation:
                     r2 = x_gj.norm_sqr()
                     if r2 < self.support2:
                         rho_j = self.water.rho[j]
-                        wt = boundary.shepard_weight(self.w(ti.sqrt(r2), self.h),
-                                                     self.water.mass[j] / rho_j)
+                        volume_j = self.water.mass[j] / rho_j
+                        r = ti.sqrt(r2)
+                        wt = boundary.shepard_weight(self.w(r, self.h), volume_j)
                         weight_sum += wt
                         pressure_sum += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
                         pressure_sum += boundary.adami_hydrostatic_term(rho_j, x_gj, prm.gravity,
                                                                         wt)
+                        velocity_sum += self.water.v[j] * wt
+                        if r2 > 0.0:
+                            toward_water += volume_j * self._grad_w(x_gj, r)
             p = 0.0
+            v = ti.Vector.zero(self.real, 2)
             if weight_sum > 0.0:
-                p = ti.max(pressure_sum / weight_sum, 0.0) if ti.static(CLAMP) else pressure_sum / weight_sum
+                p = pressure_sum / weight_sum
+                v = boundary.free_slip_ghost_velocity(velocity_sum / weight_sum, toward_water)
             self.walls.p[g] = p
             self.walls.rho[g] = prm.rho0 + p / (prm.c0 * prm.c0)
+            self.walls.v[g] = v
 
     @ti.kernel
     def water_shear_stress(self, n: ti.i32):
@@ -213,10 +232,11 @@ class Simulation:
         """dρ/dt and dv/dt of each water particle in one loop over its neighbours:
         continuity and momentum (E2) with the linear EOS (E8), Monaghan's artificial
         viscosity (E3–E6), δ-SPH diffusion (E12–E13) among water only, laminar
-        viscosity (E10–E11 or Morris 1997), and the ghost walls (free slip: pressure
-        and continuity only, Adami et al. 2012; walls are at rest). Against a wall both
-        pressures are taken ≥ 0: a wall pushes water and never pulls it, so the
-        tensile pressure of a thin run-up sheet cannot glue it to the wall."""
+        viscosity (E10–E11 or Morris 1997), and the ghost walls (free slip, Adami et
+        al. 2012: pressure and continuity with the ghost's mirrored velocity, plus the
+        artificial viscosity if ``wall_artificial_viscosity``; no laminar stress). In the
+        wall pair the particle's pressure is taken ≥ 0, so the tension of a thin run-up
+        sheet cannot glue it to the wall."""
         self.max_speed2[None] = 0.0
         self.max_accel2[None] = 0.0
         for i in range(n):
@@ -260,18 +280,10 @@ class Simulation:
                             acc += fluid.morris_viscous_acceleration(
                                 prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
             if ti.static(self.has_walls):
-                # The wall's normal as the water particle sees it (towards the wall).
-                toward_wall = ti.Vector.zero(self.real, 2)
-                for dy in range(-self.grid.reach, self.grid.reach + 1):
-                    begin, end = self.walls.cells.row_range(cx, cy, dy)
-                    for g in range(begin, end):
-                        x_ig = xi - self.walls.x[g]
-                        r2 = x_ig.norm_sqr()
-                        if r2 < self.support2:
-                            volume_g = self.walls.mass[g] / self.walls.rho[g]
-                            toward_wall += volume_g * self._grad_w(x_ig, ti.sqrt(r2))
-                v_ig = boundary.free_slip_relative_velocity(vi, toward_wall)
-                p_wall_i = ti.max(p_i, 0.0) if ti.static(CLAMP) else p_i    # walls push water, never pull it
+                # The particle's own tension never pulls it onto a wall (the ghost's may):
+                # clamping p_i here keeps thin films off walls; clamping p_g as well would
+                # make walls one-way springs that pump energy into reflected waves.
+                p_wall_i = ti.max(p_i, 0.0)
                 for dy in range(-self.grid.reach, self.grid.reach + 1):
                     begin, end = self.walls.cells.row_range(cx, cy, dy)
                     for g in range(begin, end):
@@ -280,6 +292,7 @@ class Simulation:
                         if r2 < self.support2:
                             grad_w = self._grad_w(x_ig, ti.sqrt(r2))
                             rho_g, mass_g = self.walls.rho[g], self.walls.mass[g]
+                            v_ig = vi - self.walls.v[g]
                             drho += fluid.continuity_term(rho_i, mass_g / rho_g, v_ig, grad_w)
                             acc += fluid.pressure_acceleration(p_wall_i, self.walls.p[g], rho_i,
                                                                rho_g, mass_g, grad_w)

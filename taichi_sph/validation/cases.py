@@ -109,8 +109,12 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
         out["probes"] = {}
         for name, (T, P, ref) in _normalised_probes(cfg, run_dir).items():
             ref_T, ref_P = load_series(ref.reference)
-            cmp = metrics.compare_pressure(T, P, ref_T, ref_P)
-            out["probes"][name] = {"reference": ref.reference, **cmp}
+            filtered = metrics.running_mean(T, P, v.pressure_filter_T)
+            cmp = metrics.compare_pressure(T, filtered, ref_T, ref_P)
+            raw = metrics.pressure_metrics(T, P)
+            out["probes"][name] = {"reference": ref.reference,
+                                   "filter_width_T": v.pressure_filter_T, **cmp,
+                                   "sim_unfiltered": raw}
     if v.front is not None:
         T, Z = _front(cfg, run_dir)
         out["front"] = {}
@@ -137,8 +141,11 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
     written = []
     label = f"taichi-sph, Δx = {cfg.numerics.dx:g} m"
     for name, (T, P, ref) in (_normalised_probes(cfg, run_dir).items() if v.probes else []):
+        smooth = metrics.running_mean(T, P, v.pressure_filter_T)
         written.append(plots.plot_pressure(
-            run_dir / f"pressure_{name}.png", {f"{label}, {name}": (T, P)},
+            run_dir / f"pressure_{name}.png",
+            {f"{label}, {name}": (T, P),
+             f"running mean over ΔT = {v.pressure_filter_T:g}": (T, smooth)},
             {ref.label: load_series(ref.reference)}, f"{cfg.case.name}: wall pressure {name}"))
     if v.front is not None:
         written.append(plots.plot_front(

@@ -122,6 +122,27 @@ def pressure_metrics(
     }
 
 
+def running_mean(t: ArrayLike, y: ArrayLike, width: float) -> np.ndarray:
+    """Centred running mean of y(t) over a window of ``width`` in t, time-weighted.
+
+    Computed from the cumulative trapezoid integral Y of y: (Y(t + w/2) - Y(t - w/2)) / w, the
+    window shrinking at the ends of the record. ``t`` must strictly increase. A width of 0
+    returns y unchanged. Used to take the acoustic ringing of a weakly compressible model
+    (period about 2H/c_f0) out of a simulated pressure record before it is compared with a
+    measured one, whose sensor and sampling do not resolve it.
+    """
+    t_arr, y_arr = _series(t, y, "running_mean input")
+    if width <= 0.0 or t_arr.size < 2:
+        return y_arr.copy()
+    _require_increasing(t_arr, "t")
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (y_arr[1:] + y_arr[:-1]) * np.diff(t_arr))])
+    lo = np.clip(t_arr - 0.5 * width, t_arr[0], t_arr[-1])
+    hi = np.clip(t_arr + 0.5 * width, t_arr[0], t_arr[-1])
+    span = hi - lo
+    area = np.interp(hi, t_arr, integral) - np.interp(lo, t_arr, integral)
+    return np.where(span > 0, area / np.where(span > 0, span, 1.0), y_arr)
+
+
 def compare_pressure(
     sim_T: ArrayLike,
     sim_P: ArrayLike,

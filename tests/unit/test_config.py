@@ -204,8 +204,8 @@ BAD_INPUTS = [
     # geometry
     ("domain max below min", _set("domain", "max", value=[-0.2, 2.2]),
      "domain.max", "-0.2, 2.2", "a corner above and right of domain.min"),
-    ("body outside the domain", _set("bodies", 0, "max", value=[1.2, 2.5]),
-     "bodies[0]", "[0.0, 0.0], [1.2, 2.5]", "a body inside the domain"),
+    ("body outside the domain", _set("bodies", 0, "max", value=[1.2, 3.6]),
+     "bodies[0]", "[0.0, 0.0], [1.2, 3.6]", "a body inside the domain"),
     ("body overlapping the left tank wall", _set("bodies", 0, "min", value=[-0.03, 0.0]),
      "bodies[0]", "[-0.03, 0.0], [1.2, 0.6]", "a body clear of the wall tank.left"),
     ("body overlapping the tank floor", _set("bodies", 0, "min", value=[0.0, -0.02]),

@@ -22,7 +22,9 @@ def _representative_config() -> dict:
         "domain": {
             "origin": [0.0, -0.0],
             "extent": [3.22, 1e300],
-            "tiny": 5e-324,
+            # smallest normal double: Taichi's runtime turns on flush-to-zero for the whole
+            # process, after which Python itself parses subnormals such as 5e-324 as 0.0
+            "tiny": 2.2250738585072014e-308,
             "bounds": {"min": -1.0, "max": 1.5},
         },
         "only_sub_tables": {"inner": {"value": 1}, "deeper": {"a": {"b": {"c": "d"}}}},
@@ -55,7 +57,7 @@ def test_round_trip_of_representative_config():
 
 
 def test_float_bits_round_trip():
-    values = [0.1, 1e-6, 3.22, 1e300, -0.0, 0.0, 1.0, 1e16, 2.5e-308, 5e-324, math.pi, -1.7976931348623157e308]
+    values = [0.1, 1e-6, 3.22, 1e300, -0.0, 0.0, 1.0, 1e16, 2.5e-308, 2.2250738585072014e-308, math.pi, -1.7976931348623157e308]
     loaded = tomllib.loads(dumps({"values": values}))["values"]
     assert [v.hex() for v in loaded] == [v.hex() for v in values]
     assert math.copysign(1.0, loaded[4]) == -1.0

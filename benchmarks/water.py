@@ -1,0 +1,147 @@
+"""Run time against error for the water solver: the benchmark behind benchmarks/RESULTS.md.
+
+Runs, each as ``taichi-sph`` would (a run folder per case under benchmarks/out/, ignored by
+git), and tables wall time, particle-steps per second and the error against the reference:
+
+- the dam break (paper case 3.1) at H/Δx = 20, 40, 80: wall pressure P1 against Buchner
+  (2002), running mean over ΔT = 0.1 (raw peak reported too), energy and mass;
+- the Martin & Moyce (1952) column at a/Δx = 20, 40: front RMSE;
+- the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
+- the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost.
+
+    python benchmarks/water.py            # everything (about 15 min on 2 cores)
+    python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
+
+Writes benchmarks/RESULTS.md (committed) and benchmarks/results_water.json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.config import load_config  # noqa: E402
+from taichi_sph.driver import run_case  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "out"
+BUCHNER_P1 = "dam_break_pressure/trixiparticles_buchner2002_P1.csv"
+MM_TABLE = "dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"
+MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
+
+
+def cases(quick: bool):
+    H = 0.6
+    ladder = [20, 40] if quick else [20, 40, 80]
+    for n in ladder:
+        yield (f"dam_break H/dx={n}", "configs/dam_break.toml",
+               [f"numerics.dx={H / n!r}", "run.output_interval=0.25"])
+    for n in ([20, 40] if quick else [20, 40]):
+        yield (f"martin_moyce a/dx={n}", "configs/martin_moyce.toml",
+               [f"numerics.dx={0.2 / n!r}", "run.output_interval=0.85"])
+    if not quick:
+        yield ("hydrostatic_tank H/dx=40", "configs/checks/hydrostatic_tank.toml", [])
+        yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
+               [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
+                "numerics.laminar_viscosity=newtonian_stress"])
+
+
+def run_one(label, config, overrides):
+    cfg = load_config(ROOT / config, overrides)
+    out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
+    start = time.perf_counter()
+    result = run_case(cfg, out, progress=False)
+    s = result.summary
+    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
+           "kernel": cfg.numerics.kernel, "laminar_viscosity": cfg.numerics.laminar_viscosity,
+           "water": s["counts"]["water"], "walls": s["counts"]["walls"], "steps": s["steps"],
+           "simulated_s": s["simulated_time_s"], "compile_s": s["wall_time_s"]["compile_and_first_step"],
+           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
+           "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
+           "metrics": s["metrics"], "run_dir": str(out.relative_to(ROOT))}
+    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
+          flush=True)
+    return row
+
+
+def _f(x, fmt="{:.3f}"):
+    return "–" if x is None else fmt.format(x)
+
+
+def write_table(rows, path: Path, command: str):
+    lines = ["# Benchmark results", "",
+             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
+             f"{len(__import__('os').sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. "
+             "Wall time of the stepping loop; compile time (first step included) apart. "
+             "Particle-steps/s count water particles only (walls are extra work).", "",
+             "## Run time against error: water", "",
+             "Dam break (paper 3.1, Buchner 2002 P1 at y = 0.16 m on the right wall; "
+             "simulated record smoothed by a running mean over ΔT = 0.1, raw first peak in "
+             "brackets). Experiment: impact T = 2.48, first peak 0.687, plateau (T 3.5–4.5) 0.549.", "",
+             "| case | water / walls | steps | compile s | run s | M p-steps/s | P1 impact ΔT | "
+             "P1 first peak (raw) | peak error | P1 plateau | plateau error | P1 RMSE (T 2–6.5) | "
+             "energy rise / E0 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        m = r["metrics"]
+        if "probes" not in m:
+            continue
+        p1 = m["probes"]["P1"]
+        lines.append(
+            f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
+            f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+            f"{_f(p1['impact_time_error'], '{:+.2f}')} | {_f(p1['sim']['first_peak'], '{:.2f}')} "
+            f"({_f(p1['sim_unfiltered']['first_peak'], '{:.2f}')}) | "
+            f"{_f(p1['first_peak_error'], '{:+.0%}')} | {_f(p1['sim']['plateau_mean'], '{:.3f}')} | "
+            f"{_f(p1['plateau_error'], '{:+.0%}')} | {_f(p1['rmse_window'], '{:.3f}')} | "
+            f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
+    lines += ["", "Martin & Moyce (1952) column, n² = 2: front Z = x/a against T = t·sqrt(2g/a).", "",
+              "| case | water / walls | steps | compile s | run s | M p-steps/s | RMSE Z, table (T ≤ 3.3) | "
+              "RMSE Z, Fig. 3 digitisation (T ≤ 8.6) | energy rise / E0 |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        m = r["metrics"]
+        if "front" not in m:
+            continue
+        lines.append(
+            f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
+            f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+            f"{m['front'][MM_TABLE]['rmse']:.3f} | {m['front'][MM_PYSPH]['rmse']:.3f} | "
+            f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
+    hs = [r for r in rows if "hydrostatic" in r["metrics"]]
+    if hs:
+        lines += ["", "Hydrostatic tank (acceptance: no particle leaves, max speed < 1% sqrt(gH), "
+                  "layer pressure within 3% of ρgh below the top three layers).", "",
+                  "| case | water / walls | t·sqrt(g/H) | run s | M p-steps/s | particles left | "
+                  "max speed / sqrt(gH) | layer pressure max error | mean error |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in hs:
+            h = r["metrics"]["hydrostatic"]
+            lines.append(
+                f"| {r['case']} | {r['water']} / {r['walls']} | {h['t_sqrt_g_over_H']:.1f} | "
+                f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | {h['particles_left']} | "
+                f"{h['max_speed_over_sqrt_gH']:.2%} | {h['layer_pressure_max_rel_error']:.2%} | "
+                f"{h['layer_pressure_mean_rel_error']:.2%} |")
+    lines += ["", "Peers on this machine (`../shared/PEERS.md`): DualSPHysics 5.4 CPU 2.52 M "
+              "fluid particle-steps/s on 2 threads, PySPH δ-SPH 0.69 M, SPH_Taichi 0.62–2.8 M.", ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="H/Δx = 20 and 40 only")
+    args = ap.parse_args()
+    rows = [run_one(*c) for c in cases(args.quick)]
+    command = "python benchmarks/water.py" + (" --quick" if args.quick else "")
+    (ROOT / "benchmarks" / "results_water.json").write_text(json.dumps(rows, indent=2, default=float))
+    write_table(rows, ROOT / "benchmarks" / "RESULTS.md", command)
+    print((ROOT / "benchmarks" / "RESULTS.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,101 @@
+"""What a run leaves behind, from the command line, and how an unstable run stops."""
+import json
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+
+from taichi_sph.config import config_from_dict, load_config
+from taichi_sph.io.vtk import read_vtp
+
+pytestmark = pytest.mark.physics
+
+TINY_DAM_BREAK = ["--set", "numerics.dx=0.05", "--set", "run.end_time=0.05",
+                  "--set", "run.output_interval=0.025"]
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "taichi_sph", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_run_writes_a_self_describing_folder(tmp_path):
+    out = tmp_path / "db"
+    proc = _cli("run", "configs/dam_break.toml", "--out", str(out), *TINY_DAM_BREAK)
+    assert proc.returncode == 0, proc.stderr
+    assert "particle-steps/s" in proc.stdout
+
+    resolved = config_from_dict(tomllib.loads((out / "config.toml").read_text()))
+    assert resolved == load_config("configs/dam_break.toml",
+                                   [a for a in TINY_DAM_BREAK if a != "--set"])
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["case"] == "dam_break" and summary["status"] == "completed"
+    assert summary["counts"]["water"] == 12 * 24 and summary["counts"]["walls"] > 0
+    assert summary["simulated_time_s"] >= 0.05
+    assert summary["steps"] > 10
+    assert summary["wall_time_s"]["compile_and_first_step"] > 0
+    assert summary["wall_time_s"]["run"] > 0
+    assert summary["particle_steps_per_s"] > 0
+    assert summary["backend"]["arch"] == "x64" and summary["taichi_version"] == "1.7.4"
+    assert set(summary["metrics"]["probes"]) == {"P1", "P2"}
+
+    run_info = json.loads((out / "run.json").read_text())
+    assert run_info["sound_speed"]["value"] > 0 and run_info["passes"]
+    assert set(run_info["time_step_limits"]) >= {"acoustic", "viscous", "body_force", "chosen"}
+
+    probes = np.genfromtxt(out / "probes.csv", delimiter=",", names=True)
+    assert probes.dtype.names == ("time_s", "P1_p_Pa", "P2_p_Pa")
+    assert np.all(np.diff(probes["time_s"]) > 0)
+
+    frames = sorted((out / "frames").glob("frame_*.npz"))
+    assert len(frames) == summary["frames"] >= 3
+    with np.load(frames[0]) as f:
+        assert f["x"].shape == (summary["counts"]["water"], 2)
+        assert float(f["time"]) == 0.0
+    points, data = read_vtp(str(frames[0]).replace(".npz", ".vtp"))
+    assert points.shape == (summary["counts"]["water"], 3) and "p" in data
+    assert (out / "frames.pvd").is_file() and (out / "walls.vtp").is_file()
+
+
+def test_validate_writes_plots_and_metrics(tmp_path):
+    out = tmp_path / "db"
+    proc = _cli("validate", "configs/dam_break.toml", "--out", str(out), "--quiet",
+                *TINY_DAM_BREAK)
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "P1" in metrics["probes"]
+    for name in ("pressure_P1.png", "pressure_P2.png"):
+        assert (out / name).stat().st_size > 10_000
+    again = _cli("validate", str(out))                  # an existing run folder, re-read
+    assert again.returncode == 0, again.stderr
+
+
+def test_unstable_run_stops_with_step_time_particle_and_keeps_its_output(tmp_path):
+    """A sound speed far below E9's (1 m/s against 34) lets the column fall faster than
+    c_f0: the run must stop on the first step that breaks a check, say where, and keep
+    everything it wrote."""
+    out = tmp_path / "bad"
+    proc = _cli("run", "configs/dam_break.toml", "--out", str(out), "--quiet",
+                "--set", "numerics.dx=0.05", "--set", "materials.water.sound_speed=1.0",
+                "--set", "run.end_time=2.0", "--set", "run.output_interval=0.05")
+    assert proc.returncode == 3
+    message = proc.stderr
+    assert "unstable at step" in message and "t = " in message and "particle" in message
+    assert "faster than the sound speed" in message or "through a wall" in message
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "unstable" and summary["message"] in message
+    assert list((out / "frames").glob("*_unstable.npz")) and list((out / "frames").glob("*_unstable.vtp"))
+    assert (out / "series.csv").read_text().count("\n") > 2
+    assert (out / "probes.csv").is_file()
+
+
+def test_bad_config_fails_before_taichi_starts(tmp_path):
+    proc = _cli("run", "configs/dam_break.toml", "--out", str(tmp_path / "x"),
+                "--set", "numerics.kernel=gaussian")
+    assert proc.returncode == 2
+    assert "numerics.kernel" in proc.stderr and "gaussian" in proc.stderr
+    assert "[Taichi]" not in proc.stdout + proc.stderr
+    assert not (tmp_path / "x").exists()

@@ -1,0 +1,64 @@
+"""Coarse physics of the water solver: still water stays still, the dam-break front
+runs like Martin & Moyce's, energy never grows, no particle is lost."""
+import math
+
+import numpy as np
+import pytest
+
+from taichi_sph.config import load_config
+from taichi_sph.driver import run_case
+from taichi_sph.validation.cases import last_frame, read_csv
+
+pytestmark = pytest.mark.physics
+
+
+def test_hydrostatic_tank_stays_at_rest_with_rho_g_h_pressure(tmp_path):
+    """H/Δx = 20 for t·sqrt(g/H) = 6: the issue's acceptance (H/Δx = 40, 20 time units)
+    is run by the benchmark; this is its coarse, fast version with the same bounds."""
+    cfg = load_config("configs/checks/hydrostatic_tank.toml",
+                      ["numerics.dx=0.025", "run.end_time=1.36", "run.output_interval=0.68",
+                       "run.series_interval=0.02"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    m = result.summary["metrics"]["hydrostatic"]
+    assert result.summary["status"] == "completed"
+    assert m["particles_left"] == 0
+    assert m["max_speed_over_sqrt_gH"] < 0.01
+    assert m["layer_pressure_max_rel_error"] < 0.03
+    assert m["layers_compared"] >= 15
+
+
+def test_martin_moyce_front_and_energy(tmp_path):
+    """a/Δx = 20: the front follows Martin & Moyce (n² = 2) within 0.5 a RMS up to T ≈ 3.3
+    (at a/Δx = 40 the benchmark gets 0.29), total energy never rises above its start by
+    more than the leap-frog's half-step oscillation, and every particle stays."""
+    cfg = load_config("configs/martin_moyce.toml",
+                      ["numerics.dx=0.01", "run.end_time=0.35", "run.output_interval=0.35"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    s = result.summary
+    table = s["metrics"]["front"]["dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"]
+    assert table["n_points"] >= 14
+    assert table["rmse"] < 0.5
+    energy = s["metrics"]["energy"]
+    assert energy["largest_rise_over_initial"] < 1e-3
+    assert energy["final_J"] < energy["initial_J"]
+    assert energy["n_water_min"] == energy["n_water_max"] == s["counts"]["water"]
+
+    series = read_csv(result.run_dir / "series.csv")
+    front = series["front_x_m"]
+    assert front[0] == pytest.approx(0.2, abs=1e-6)            # the column's edge at t = 0
+    assert np.all(np.diff(front) > -1e-3)                      # the surge only advances
+    speed = np.diff(front[-20:]) / np.diff(series["time_s"][-20:])
+    assert 0.0 < np.mean(speed) < 2.0 * math.sqrt(9.81 * 0.4)  # below Ritter's 2 sqrt(g h0)
+    frame = last_frame(result.run_dir)
+    assert np.all(frame["mass"] > 0) and frame["x"].shape[0] == s["counts"]["water"]
+
+
+def test_double_precision_runs_the_same_case(tmp_path):
+    cfg = load_config("configs/martin_moyce.toml",
+                      ["numerics.dx=0.02", "run.end_time=0.1", "run.precision=f64",
+                       "run.output_interval=0.1"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    assert result.summary["status"] == "completed"
+    assert result.summary["backend"]["precision"] == "f64"
+    with np.load(sorted((result.run_dir / "frames").glob("*.npz"))[-1]) as f:
+        assert f["x"].dtype == np.float64
