@@ -83,7 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "validate" and Path(args.config).is_dir():
             return _validate_existing(Path(args.config))
-        cfg = load_config(args.config, args.overrides)
+        overrides = list(args.overrides)
+        if getattr(args, "arch", None):       # --arch is run.arch, checked like the file
+            overrides.append(f"run.arch={args.arch}")
+        cfg = load_config(args.config, overrides)
     except ConfigError as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
@@ -97,11 +100,15 @@ def main(argv: list[str] | None = None) -> int:
             _print_check(info)
         return 0
 
+    from .core.backend import BackendError
     from .driver import run_case
     from .solver.simulation import InstabilityError
     out = Path(args.out) if args.out else _default_out(cfg)
     try:
-        result = run_case(cfg, out, arch=args.arch, progress=not args.quiet)
+        result = run_case(cfg, out, progress=not args.quiet)
+    except BackendError as err:
+        print(f"taichi-sph: {err}", file=sys.stderr)
+        return EXIT_CONFIG
     except InstabilityError as err:
         print(f"taichi-sph: {err}\n  the run folder {out} keeps what was written, with the "
               "last state as frames/*_unstable.*", file=sys.stderr)

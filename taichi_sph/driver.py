@@ -64,8 +64,8 @@ def describe(cfg: SceneConfig):
     return out, scene, plan
 
 
-def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
-             progress: bool = True, kernel_profiler: bool = False,
+def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
+             kernel_profiler: bool = False,
              evaluate: bool = True) -> RunResult:
     """Run ``cfg`` to its end time, writing the run folder ``out_dir``."""
     from .core.backend import init_taichi  # taichi is imported only when a run starts
@@ -74,7 +74,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
     info, scene, plan = describe(cfg)
     folder = RunFolder(out_dir)
     folder.write_config(config_to_dict(cfg))
-    backend = init_taichi(arch or cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
+    backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
                           kernel_profiler=kernel_profiler)
     run_info = {**info, "backend": {k: v for k, v in backend.items() if k != "real"},
                 "taichi_sph_version": __version__, "python": platform.python_version(),
@@ -96,10 +96,18 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
     series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
     bar = Progress(cfg.run.end_time, n_water, enabled=progress)
 
+    probe_times: list[float] = []
+
+    def flush_probes():
+        probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
+        probe_times.clear()
+
     def record(final: bool = False):
         t = sim.time
         if probes is not None and probe_clock.due(t):
-            probes.write([t, *sim.sample_probes()])
+            probe_times.append(t)
+            if sim.sample_probes():
+                flush_probes()
         want_series = series_clock.due(t, force=final)
         want_frame = frame_clock is not None and frame_clock.due(t, force=final)
         if want_series or want_frame:
@@ -142,6 +150,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
         bar.close()
         series.close()
         if probes is not None:
+            flush_probes()
             probes.close()
 
     summary = {
@@ -154,6 +163,9 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, arch: str | None = None,
         "frames": folder.frame_count, "backend": run_info["backend"],
         "taichi_version": backend["taichi_version"], "metrics": {},
     }
+    if kernel_profiler:
+        from .core.backend import launched_kernels
+        summary["kernels_launched"] = launched_kernels()
     if evaluate and status != "unstable":
         from .validation.cases import evaluate_run
         summary["metrics"] = evaluate_run(cfg, folder.path)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import tomllib
 import types
 import typing
@@ -137,11 +138,12 @@ def _join(prefix: str, name: str) -> str:
 
 # ---------------------------------------------------------------- overrides
 def parse_override(text: str) -> tuple[list[str], Any]:
-    """Parse ``a.b.c=VALUE``; VALUE is a TOML value, or a bare string if it is not one."""
+    """Parse ``a.b.c=VALUE`` (``bodies[0].max`` is ``bodies.0.max``, as errors spell it);
+    VALUE is a TOML value, or a bare string if it is not one."""
     if "=" not in text:
         raise ConfigError(text, _MISSING, "KEY=VALUE with a dotted key, e.g. run.end_time=0.5")
     key, raw = text.split("=", 1)
-    key = key.strip()
+    key = re.sub(r"\[(\d+)\]", r".\1", key.strip())     # bodies[0].max == bodies.0.max
     if not key or any(not part for part in key.split(".")):
         raise ConfigError(key, raw, "a dotted key such as run.end_time")
     try:
@@ -219,6 +221,9 @@ def tank_wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
 def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     """Checks that need more than one key: signs, ranges, geometry, cross references."""
     r, n = cfg.run, cfg.numerics
+    _require(re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", cfg.case.name) is not None, "case.name",
+             cfg.case.name, "a name of letters, digits, '_', '-' or '.' (it names run folders)",
+             source)
     _require(r.end_time > 0, "run.end_time", r.end_time, "a positive time in s", source)
     for name in ("output_interval", "series_interval", "probe_interval"):
         v = getattr(r, name)

@@ -40,6 +40,10 @@ class CsvLog:
         self._writer.writerow([f"{float(v):.9g}" for v in values])
         self._file.flush()
 
+    def write_rows(self, rows) -> None:
+        self._writer.writerows([[f"{float(v):.9g}" for v in row] for row in rows])
+        self._file.flush()
+
     def close(self) -> None:
         if not self._file.closed:
             self._file.close()

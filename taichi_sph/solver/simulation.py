@@ -33,6 +33,7 @@ FAILURES = {1: "a non-finite position or velocity (NaN/inf)",
 _NO_FAILURE = 2**31 - 1
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
+PROBE_BLOCK = 256      # probe samples kept on the device between reads
 
 
 class InstabilityError(RuntimeError):
@@ -56,6 +57,8 @@ class Simulation:
         self.scene, self.plan, self.real = scene, plan, real
         self.h = scene.h
         self.support2 = (SUPPORT * scene.h) ** 2
+        # Pairs closer than this are skipped: ∇W = x_ij W'/r is 0/0 at r = 0.
+        self.min_r2 = (1e-6 * scene.h) ** 2
         self.w, self.dw = KERNELS[cfg.numerics.kernel]
         grid_lo, grid_hi = list(cfg.domain.min), list(cfg.domain.max)
         for _, lo, hi in scene.solid_boxes:          # the ghosts may reach past the domain
@@ -114,9 +117,12 @@ class Simulation:
             self.walls.sort()
 
         self.probe_names = [p.name for p in cfg.probes]
+        self.probe_rows = 0
         if plan.has_probes:
             self.probe_x = ti.Vector.field(2, real, shape=len(cfg.probes))
-            self.probe_p = ti.field(real, shape=len(cfg.probes))
+            # Samples stay on the device until read in blocks: one read per step would
+            # cost more than the sampling itself.
+            self.probe_p = ti.field(real, shape=(PROBE_BLOCK, len(cfg.probes)))
             self.probe_x.from_numpy(np.array([p.position for p in cfg.probes], dtype=_np(real)))
 
         self.set_params(rho0=water.density, c0=plan.sound_speed.value,
@@ -220,7 +226,7 @@ class Simulation:
                 for j in range(begin, end):
                     x_ij = xi - self.water.x[j]
                     r2 = x_ij.norm_sqr()
-                    if r2 < self.support2 and j != i:
+                    if self.min_r2 < r2 < self.support2:      # j = i has r2 = 0
                         grad_w = self._grad_w(x_ij, ti.sqrt(r2))
                         volume_j = self.water.mass[j] / self.water.rho[j]
                         grad_v += fluid.velocity_gradient_term(volume_j, self.water.v[j] - vi,
@@ -235,8 +241,7 @@ class Simulation:
         viscosity (E10–E11 or Morris 1997), and the ghost walls (free slip, Adami et
         al. 2012: pressure and continuity with the ghost's mirrored velocity, plus the
         artificial viscosity if ``wall_artificial_viscosity``; no laminar stress). In the
-        wall pair the particle's pressure is taken ≥ 0, so the tension of a thin run-up
-        sheet cannot glue it to the wall."""
+        wall pair both pressures are taken ≥ 0: walls push water and never pull it."""
         self.max_speed2[None] = 0.0
         self.max_accel2[None] = 0.0
         for i in range(n):
@@ -254,7 +259,7 @@ class Simulation:
                 for j in range(begin, end):
                     x_ij = xi - self.water.x[j]
                     r2 = x_ij.norm_sqr()
-                    if r2 < self.support2 and j != i:
+                    if self.min_r2 < r2 < self.support2:      # j = i has r2 = 0
                         r = ti.sqrt(r2)
                         grad_w = self._grad_w(x_ij, r)
                         rho_j, mass_j = self.water.rho[j], self.water.mass[j]
@@ -280,22 +285,27 @@ class Simulation:
                             acc += fluid.morris_viscous_acceleration(
                                 prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
             if ti.static(self.has_walls):
-                # The particle's own tension never pulls it onto a wall (the ghost's may):
-                # clamping p_i here keeps thin films off walls; clamping p_g as well would
-                # make walls one-way springs that pump energy into reflected waves.
+                # Walls push water and never pull it: both pressures are taken ≥ 0 in the
+                # wall pair. With the particle's tension, thin run-up films stick to walls
+                # and pass through them (H/Δx = 40); with the ghost's, water in tension
+                # after the impact is drawn through the floor (H/Δx = 80). The price: a
+                # wall that only pushes returns a little of a reflected rarefaction's
+                # energy (a rise of 2e-3 of E0 at most, in a column's first acoustic
+                # transient; none in the dam break).
                 p_wall_i = ti.max(p_i, 0.0)
                 for dy in range(-self.grid.reach, self.grid.reach + 1):
                     begin, end = self.walls.cells.row_range(cx, cy, dy)
                     for g in range(begin, end):
                         x_ig = xi - self.walls.x[g]
                         r2 = x_ig.norm_sqr()
-                        if r2 < self.support2:
+                        if self.min_r2 < r2 < self.support2:
                             grad_w = self._grad_w(x_ig, ti.sqrt(r2))
                             rho_g, mass_g = self.walls.rho[g], self.walls.mass[g]
                             v_ig = vi - self.walls.v[g]
                             drho += fluid.continuity_term(rho_i, mass_g / rho_g, v_ig, grad_w)
-                            acc += fluid.pressure_acceleration(p_wall_i, self.walls.p[g], rho_i,
-                                                               rho_g, mass_g, grad_w)
+                            acc += fluid.pressure_acceleration(
+                                p_wall_i, ti.max(self.walls.p[g], 0.0), rho_i, rho_g, mass_g,
+                                grad_w)
                             if ti.static(self.wall_viscosity):
                                 pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, self.h, prm.c0,
                                                           0.5 * (rho_i + rho_g), prm.alpha,
@@ -370,7 +380,7 @@ class Simulation:
                 ti.atomic_min(self.failure[None], self.water.id[i] * 8 + code)
 
     @ti.kernel
-    def _sample_probes(self, n_probes: ti.i32):
+    def _sample_probes(self, n_probes: ti.i32, row: ti.i32):
         """Shepard average of the water pressure within 2h of each probe point."""
         for k in range(n_probes):
             prm = self.params[None]
@@ -389,13 +399,21 @@ class Simulation:
             p = 0.0
             if weight_sum > 0.0:
                 p = pressure_sum / weight_sum
-            self.probe_p[k] = p
+            self.probe_p[row, k] = p
 
     # ----------------------------------------------------------- read-out
-    def sample_probes(self) -> np.ndarray:
-        """Probe pressures (Pa) at the current time, in config order."""
-        self._sample_probes(len(self.probe_names))
-        return self.probe_p.to_numpy()
+    def sample_probes(self) -> bool:
+        """Record the probe pressures at the current time on the device; True when the
+        block is full and must be read with ``read_probes`` before the next sample."""
+        self._sample_probes(len(self.probe_names), self.probe_rows)
+        self.probe_rows += 1
+        return self.probe_rows == PROBE_BLOCK
+
+    def read_probes(self) -> np.ndarray:
+        """The samples recorded since the last read, (rows, probes) in Pa, in config order."""
+        rows = self.probe_p.to_numpy()[: self.probe_rows].astype(np.float64)
+        self.probe_rows = 0
+        return rows
 
     def water_state(self) -> dict[str, np.ndarray]:
         """Water fields in the scene's particle order, float64, with the pressure (E8)."""

@@ -1,0 +1,39 @@
+"""A scene compiles and launches the passes of its plan and nothing else."""
+import pytest
+
+from taichi_sph.config import load_config
+from taichi_sph.driver import run_case
+
+pytestmark = pytest.mark.physics
+
+SOLVER_KERNELS = {"_sort", "walls_from_water", "water_shear_stress", "water_rates",
+                  "water_leapfrog", "_sample_probes"}
+
+
+def _launched(tmp_path, overrides):
+    cfg = load_config("configs/dam_break.toml",
+                      ["numerics.dx=0.05", "run.end_time=0.02", "run.output_interval=0"] + overrides)
+    result = run_case(cfg, tmp_path / "run", progress=False, kernel_profiler=True)
+    return result.summary["kernels_launched"], result.summary["steps"]
+
+
+def test_water_scene_launches_only_its_plan(tmp_path):
+    launched, steps = _launched(tmp_path, [])
+    solver = {k: n for k, n in launched.items() if k in SOLVER_KERNELS}
+    assert set(solver) == {"_sort", "walls_from_water", "water_rates", "water_leapfrog",
+                           "_sample_probes"}
+    for name in ("walls_from_water", "water_rates", "water_leapfrog"):
+        assert solver[name] == steps                       # once per step
+    assert solver["_sort"] == steps + 2                    # every step, + the initial sorts
+    # nothing of the phases and terms the scene lacks: every other launch is Taichi's own
+    # field access (snode readers/writers, numpy transfers)
+    others = set(launched) - SOLVER_KERNELS
+    assert all(k.startswith(("snode_", "ext_arr_", "fill_", "tensor_to_", "matrix_to_",
+                             "vector_to_", "ndarray_", "field_"))
+               or "numpy" in k or "ext_arr" in k for k in others), others
+    assert not any(word in k for k in launched for word in ("soil", "coupl", "seep", "inflow"))
+
+
+def test_a_term_switched_on_adds_its_pass(tmp_path):
+    launched, steps = _launched(tmp_path, ["numerics.laminar_viscosity=newtonian_stress"])
+    assert launched["water_shear_stress"] == steps

@@ -1,0 +1,46 @@
+"""The linear EOS (E8), its internal energy, and the hydrostatic start built from it."""
+import numpy as np
+import pytest
+
+from taichi_sph.config import load_config
+from taichi_sph.diagnostics import internal_energy_per_mass
+from taichi_sph.scene import build_scene
+
+
+def test_linear_eos_values(taichi_cpu_f64):
+    ti = taichi_cpu_f64
+    from taichi_sph.physics.fluid import linear_eos_pressure
+    rho = ti.field(ti.f64, shape=3)
+    p = ti.field(ti.f64, shape=3)
+    rho.from_numpy(np.array([1000.0, 1001.0, 995.0]))
+
+    @ti.kernel
+    def run():
+        for i in rho:
+            p[i] = linear_eos_pressure(rho[i], 1000.0, 30.0)
+
+    run()
+    np.testing.assert_allclose(p.to_numpy(), [0.0, 900.0, -4500.0])
+
+
+def test_internal_energy_is_the_integral_of_p_over_rho_squared():
+    rho0, c0 = 1000.0, 25.0
+    rho = np.linspace(980.0, 1020.0, 401)
+    e = internal_energy_per_mass(rho, rho0, c0)
+    assert e.min() >= 0.0 and e[np.argmin(np.abs(rho - rho0))] == pytest.approx(0.0, abs=1e-12)
+    eps = 1e-4
+    de = (internal_energy_per_mass(rho + eps, rho0, c0)
+          - internal_energy_per_mass(rho - eps, rho0, c0)) / (2 * eps)
+    np.testing.assert_allclose(de, c0 ** 2 * (rho - rho0) / rho ** 2, rtol=1e-6, atol=1e-9)
+
+
+def test_hydrostatic_start_is_consistent_with_the_eos():
+    cfg = load_config("configs/dam_break.toml")
+    scene = build_scene(cfg)
+    w, c0, rho0 = scene.water, scene.water_sound_speed.value, cfg.materials.water.density
+    p = c0 ** 2 * (w.rho - rho0)
+    np.testing.assert_allclose(p, rho0 * 9.81 * (0.6 - w.x[:, 1]), rtol=1e-12)
+    # each particle's volume is its lattice cell: V = m / ρ = Δx²
+    np.testing.assert_allclose(w.mass / w.rho, 0.015 ** 2, rtol=1e-12)
+    assert w.count == 3200
+    assert c0 == pytest.approx(10 * np.sqrt(2 * 9.81 * 0.6))        # E9 with u_max = sqrt(2gH)
