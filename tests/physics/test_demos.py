@@ -1,0 +1,21 @@
+"""Every demo also runs as a test, at a tiny size."""
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.physics
+DEMOS = Path(__file__).resolve().parents[2] / "demos"
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, DEMOS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_dam_break_demo(tmp_path):
+    result = _load("dam_break").main(["--dx", "0.05", "--end", "0.1", "--out", str(tmp_path / "d")])
+    assert result.summary["status"] == "completed"
+    assert (tmp_path / "d" / "pressure_P1.png").stat().st_size > 10_000
