@@ -11,6 +11,7 @@ git), and tables wall time, particle-steps per second and the error against the 
 
     python benchmarks/water.py            # everything (about 15 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
+    python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
 
 Writes benchmarks/RESULTS.md (committed) and benchmarks/results_water.json.
 """
@@ -73,6 +74,11 @@ def _f(x, fmt="{:.3f}"):
     return "–" if x is None else fmt.format(x)
 
 
+def _front(entry):
+    shifted = entry.get("with_gate_shift")
+    return f"{entry['rmse']:.3f}" + (f" ({shifted['rmse']:.3f})" if shifted else "")
+
+
 def write_table(rows, path: Path, command: str):
     lines = ["# Benchmark results", "",
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
@@ -101,6 +107,7 @@ def write_table(rows, path: Path, command: str):
             f"{_f(p1['plateau_error'], '{:+.0%}')} | {_f(p1['rmse_window'], '{:.3f}')} | "
             f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
     lines += ["", "Martin & Moyce (1952) column, n² = 2: front Z = x/a against T = t·sqrt(2g/a).", "",
+              "Raw, and in brackets with T + 0.175 for the experiment's gate opening.", "",
               "| case | water / walls | steps | compile s | run s | M p-steps/s | RMSE Z, table (T ≤ 3.3) | "
               "RMSE Z, Fig. 3 digitisation (T ≤ 8.6) | energy rise / E0 |",
               "|---|---|---|---|---|---|---|---|---|"]
@@ -111,7 +118,7 @@ def write_table(rows, path: Path, command: str):
         lines.append(
             f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
             f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
-            f"{m['front'][MM_TABLE]['rmse']:.3f} | {m['front'][MM_PYSPH]['rmse']:.3f} | "
+            f"{_front(m['front'][MM_TABLE])} | {_front(m['front'][MM_PYSPH])} | "
             f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
     hs = [r for r in rows if "hydrostatic" in r["metrics"]]
     if hs:
@@ -128,17 +135,41 @@ def write_table(rows, path: Path, command: str):
                 f"{h['max_speed_over_sqrt_gH']:.2%} | {h['layer_pressure_max_rel_error']:.2%} | "
                 f"{h['layer_pressure_mean_rel_error']:.2%} |")
     lines += ["", "Peers on this machine (`../shared/PEERS.md`): DualSPHysics 5.4 CPU 2.52 M "
-              "fluid particle-steps/s on 2 threads, PySPH δ-SPH 0.69 M, SPH_Taichi 0.62–2.8 M.", ""]
+              "fluid particle-steps/s on 2 threads, PySPH δ-SPH 0.69 M, SPH_Taichi 0.62–2.8 M.", "",
+              "## Reading the numbers", "",
+              "- P1's first peak, plateau and RMSE fall as Δx falls. Its impact time does not: the "
+              "water reaches the wall on time (T = 2.49 against 2.48), but the pressure 0.16 m up "
+              "rises 0.2 later at every resolution, while the run-up root is still a thin sheet. "
+              "At H/Δx = 40, weaker artificial viscosity (α = 0.02, β = 0) brings it to -0.06 but "
+              "worsens the peak (+159%) and the RMSE (0.44); α = 0.05, β = 0, or no artificial "
+              "viscosity against walls, let a particle reach the first ghost layer (an "
+              "instability stop at t = 1.71 s and 0.81 s).",
+              "- The Martin & Moyce front runs ahead of the measured one, more so when finer "
+              "(less numerical dissipation); the experiment's gate opened in finite time, and with "
+              "the usual +0.175 delay the RMSE is 0.12–0.17 a. Both stay below Ritter's Z = 1 + 2T.",
+              "- Energy (kinetic + potential + compressional, at the leap-frog's predicted whole "
+              "step) never exceeds its start in the dam break by more than 1.3e-4 E0, one sample "
+              "as the release wave first reflects off the back wall. The column's 5e-3 are single "
+              "samples at a droplet's impact near the back wall (t = 0.355 s at a/Δx = 40), "
+              "gone the next sample.",
+              "- Small scenes are bound by Taichi's fixed cost per parallel loop (about 0.1 ms on "
+              "this machine, 6 loops a step), large ones by the fused neighbour loop.", ""]
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="H/Δx = 20 and 40 only")
+    ap.add_argument("--table-only", action="store_true",
+                    help="rewrite RESULTS.md from results_water.json without running")
     args = ap.parse_args()
-    rows = [run_one(*c) for c in cases(args.quick)]
+    results = ROOT / "benchmarks" / "results_water.json"
     command = "python benchmarks/water.py" + (" --quick" if args.quick else "")
-    (ROOT / "benchmarks" / "results_water.json").write_text(json.dumps(rows, indent=2, default=float))
+    if args.table_only:
+        rows = json.loads(results.read_text())
+    else:
+        rows = [run_one(*c) for c in cases(args.quick)]
+        results.write_text(json.dumps(rows, indent=2, default=float))
     write_table(rows, ROOT / "benchmarks" / "RESULTS.md", command)
     print((ROOT / "benchmarks" / "RESULTS.md").read_text())
 

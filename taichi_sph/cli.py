@@ -19,7 +19,10 @@ EXIT_CONFIG, EXIT_UNSTABLE = 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="taichi-sph", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(
+        prog="taichi-sph",
+        description="δ-SPH water (and, later, soil) in Taichi: check, run and validate scenes "
+                    "described by TOML configs (see configs/).")
     sub = p.add_subparsers(dest="command", required=True)
 
     def scene_args(sp):

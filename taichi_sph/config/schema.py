@@ -159,6 +159,9 @@ class FrontReference:
     origin_x: float = doc("x of the back wall the column stands against, m", 0.0)
     references: tuple[str, ...] = doc("reference front series inside taichi_sph/reference/",
                                       factory=tuple)
+    gate_time_shift_T: float = doc(
+        "also report the RMSE with this delay added to the simulated T: the experiment's gate "
+        "took a finite time to open, and several codes add 0.175 for it (0 = raw only)", 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)

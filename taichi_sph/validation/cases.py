@@ -118,9 +118,13 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     if v.front is not None:
         T, Z = _front(cfg, run_dir)
         out["front"] = {}
+        shift = v.front.gate_time_shift_T
         for ref in v.front.references:
             ref_T, ref_Z = load_series(ref)
             out["front"][ref] = metrics.front_rmse(T, Z, ref_T, ref_Z)
+            if shift:
+                out["front"][ref]["with_gate_shift"] = {
+                    "shift_T": shift, **metrics.front_rmse(T + shift, Z, ref_T, ref_Z)}
     if v.hydrostatic is not None:
         out["hydrostatic"] = _hydrostatic(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
@@ -148,8 +152,13 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
              f"running mean over ΔT = {v.pressure_filter_T:g}": (T, smooth)},
             {ref.label: load_series(ref.reference)}, f"{cfg.case.name}: wall pressure {name}"))
     if v.front is not None:
+        T, Z = _front(cfg, run_dir)
+        series = {label: (T, Z)}
+        if v.front.gate_time_shift_T:
+            series[f"{label}, T + {v.front.gate_time_shift_T:g} (gate opening)"] = (
+                T + v.front.gate_time_shift_T, Z)
         written.append(plots.plot_front(
-            run_dir / "front.png", {label: _front(cfg, run_dir)},
+            run_dir / "front.png", series,
             {Path(r).stem: load_series(r) for r in v.front.references},
             f"{cfg.case.name}: surge front"))
     return written
