@@ -91,8 +91,8 @@ def write_table(rows, path: Path, command: str):
              "brackets). Experiment: impact T = 2.48, first peak 0.687, plateau (T 3.5–4.5) 0.549.", "",
              "| case | water / walls | steps | compile s | run s | M p-steps/s | P1 impact ΔT | "
              "P1 first peak (raw) | peak error | P1 plateau | plateau error | P1 RMSE (T 2–6.5) | "
-             "energy rise / E0 |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "P2 RMSE | energy rise / E0 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         m = r["metrics"]
         if "probes" not in m:
@@ -105,6 +105,7 @@ def write_table(rows, path: Path, command: str):
             f"({_f(p1['sim_unfiltered']['first_peak'], '{:.2f}')}) | "
             f"{_f(p1['first_peak_error'], '{:+.0%}')} | {_f(p1['sim']['plateau_mean'], '{:.3f}')} | "
             f"{_f(p1['plateau_error'], '{:+.0%}')} | {_f(p1['rmse_window'], '{:.3f}')} | "
+            f"{_f(m['probes']['P2']['rmse_window'], '{:.3f}')} | "
             f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
     lines += ["", "Martin & Moyce (1952) column, n² = 2: front Z = x/a against T = t·sqrt(2g/a).", "",
               "Raw, and in brackets with T + 0.175 for the experiment's gate opening.", "",
@@ -144,6 +145,8 @@ def write_table(rows, path: Path, command: str):
               "worsens the peak (+159%) and the RMSE (0.44); α = 0.05, β = 0, or no artificial "
               "viscosity against walls, let a particle reach the first ghost layer (an "
               "instability stop at t = 1.71 s and 0.81 s).",
+              "- P2 (0.584 m up) sees only the thin run-up sheet and its spray; its RMSE, set by "
+              "spikes as single particles pass, does not fall with Δx either (0.11, 0.16, 0.16).",
               "- The Martin & Moyce front runs ahead of the measured one, more so when finer "
               "(less numerical dissipation); the experiment's gate opened in finite time, and with "
               "the usual +0.175 delay the RMSE is 0.12–0.17 a. Both stay below Ritter's Z = 1 + 2T.",
