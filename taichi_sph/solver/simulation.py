@@ -25,7 +25,8 @@ from ..physics import boundary, fluid
 from ..scene.build import Scene
 from .plan import Plan
 
-# Failure codes written by the stability checks, worst last.
+# Codes of the stability checks (the first that applies to a particle is reported; of
+# several failing particles, the lowest id).
 FAILURES = {1: "a non-finite position or velocity (NaN/inf)",
             2: "a particle faster than the sound speed c_f0",
             3: "a particle outside the domain",
