@@ -112,6 +112,10 @@ def main(argv: list[str] | None = None) -> int:
     except BackendError as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
+    except KeyboardInterrupt:
+        print(f"taichi-sph: interrupted; the run folder {out} keeps what was written, with the "
+              "last state as frames/*_interrupted.*", file=sys.stderr)
+        return 130
     except InstabilityError as err:
         print(f"taichi-sph: {err}\n  the run folder {out} keeps what was written, with the "
               "last state as frames/*_unstable.*", file=sys.stderr)

@@ -2,8 +2,9 @@
 
 The solver knows nothing of files; this module owns the run folder and decides
 when to sample probes, log series and write frames. A run that goes unstable
-writes its last state as a frame, a summary with ``status = "unstable"`` and the
-message, then raises, so nothing written before is lost.
+(or is interrupted with Ctrl-C) writes its last state as a frame, a summary with
+``status = "unstable"`` (``"interrupted"``) and the message, then raises, so nothing
+written before is lost.
 """
 from __future__ import annotations
 
@@ -141,11 +142,13 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
             bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
         run_s = time.perf_counter() - run_start
         record(final=True)
-    except InstabilityError as err:
+    except (InstabilityError, KeyboardInterrupt) as err:
         run_s = time.perf_counter() - run_start if compile_s else 0.0
         steps_timed = max(sim.steps - 1, 0)
-        status, message, failure = "unstable", str(err), err
-        folder.write_frame(sim.time, "water", _frame_arrays(sim.water_state()), suffix="_unstable")
+        status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
+        message, failure = str(err) or "interrupted by the user", err
+        folder.write_frame(sim.time, "water", _frame_arrays(sim.water_state()),
+                           suffix=f"_{status}")
     finally:
         bar.close()
         series.close()
@@ -166,7 +169,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     if kernel_profiler:
         from .core.backend import launched_kernels
         summary["kernels_launched"] = launched_kernels()
-    if evaluate and status != "unstable":
+    if evaluate and failure is None:
         from .validation.cases import evaluate_run
         summary["metrics"] = evaluate_run(cfg, folder.path)
     folder.write_json("summary.json", summary)

@@ -99,3 +99,24 @@ def test_bad_config_fails_before_taichi_starts(tmp_path):
     assert "numerics.kernel" in proc.stderr and "gaussian" in proc.stderr
     assert "[Taichi]" not in proc.stdout + proc.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_interrupted_run_keeps_its_output(tmp_path):
+    """Ctrl-C in the middle of a run: exit 130, summary says so, last state kept."""
+    import signal
+    import time
+
+    out = tmp_path / "stop"
+    proc = subprocess.Popen([sys.executable, "-m", "taichi_sph", "run", "configs/dam_break.toml",
+                             "--out", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    series = out / "series.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (series.is_file()
+                                               and series.read_text().count("\n") > 5):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] > 0
+    assert list((out / "frames").glob("*_interrupted.npz"))
