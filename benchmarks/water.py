@@ -151,10 +151,13 @@ def write_table(rows, path: Path, command: str):
               "(less numerical dissipation); the experiment's gate opened in finite time, and with "
               "the usual +0.175 delay the RMSE is 0.12–0.17 a. Both stay below Ritter's Z = 1 + 2T.",
               "- Energy (kinetic + potential + compressional, at the leap-frog's predicted whole "
-              "step) never exceeds its start in the dam break by more than 1.3e-4 E0, one sample "
-              "as the release wave first reflects off the back wall. The column's 5e-3 are single "
-              "samples at a droplet's impact near the back wall (t = 0.355 s at a/Δx = 40), "
-              "gone the next sample.",
+              "step) falls through the dam break but for one transient: as the release wave "
+              "first reflects off the back wall (t ≈ 0.04 s) it rises by up to 1.8e-4 E0 for "
+              "about 4 ms and comes back to its falling trend: energy lent to and returned by the "
+              "ghost layer, whose clamped pressure has no energy of its own. Without the clamp "
+              "the dam break's energy never rises, but water is drawn through the floor at "
+              "H/Δx = 80. The column's 5e-3 are single samples at a droplet's impact near the "
+              "back wall (t = 0.355 s at a/Δx = 40), gone the next sample.",
               "- Small scenes are bound by Taichi's fixed cost per parallel loop (about 0.1 ms on "
               "this machine, 6 loops a step), large ones by the fused neighbour loop.", ""]
     path.write_text("\n".join(lines), encoding="utf-8")
