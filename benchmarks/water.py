@@ -7,9 +7,10 @@ git), and tables wall time, particle-steps per second and the error against the 
   (2002), running mean over ΔT = 0.1 (raw peak reported too), energy and mass;
 - the Martin & Moyce (1952) column at a/Δx = 20, 40: front RMSE;
 - the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
-- the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost.
+- the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost, and at
+  H/Δx = 40, 80 with ghosts sampling the water at their mirror points.
 
-    python benchmarks/water.py            # everything (about 15 min on 2 cores)
+    python benchmarks/water.py            # everything (about 18 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
 
@@ -50,6 +51,10 @@ def cases(quick: bool):
         yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
                [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
                 "numerics.laminar_viscosity=newtonian_stress"])
+        for n in (40, 80):
+            yield (f"dam_break H/dx={n}, mirror_point ghosts", "configs/dam_break.toml",
+                   [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
+                    "numerics.ghost_sampling=mirror_point"])
 
 
 def run_one(label, config, overrides):

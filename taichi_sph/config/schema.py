@@ -22,6 +22,7 @@ LaminarViscosity = Literal["none", "newtonian_stress", "morris1997"]
 Arch = Literal["cpu", "cuda", "vulkan", "auto"]
 Precision = Literal["f32", "f64"]
 Phase = Literal["water"]
+GhostSampling = Literal["ghost_position", "mirror_point"]
 ProbeQuantity = Literal["pressure"]
 
 KERNELS = get_args(Kernel)
@@ -73,6 +74,11 @@ class NumericsConfig:
         "δ-SPH density diffusion (E12–E13): none, molteni2009, or fourtakas2019 "
         "(diffuses the dynamic density ρ - ρ_H)", "fourtakas2019")
     delta: float = doc("δ coefficient of the density diffusion term E12", 0.1)
+    ghost_sampling: GhostSampling = doc(
+        "where a ghost samples the water (E30–E31): ghost_position (around the ghost itself) "
+        "or mirror_point (around its image across the wall, Marrone et al. 2011: energy never "
+        "rises, P2 closer, P1 plateau 20% low at H/Δx = 80; see benchmarks/RESULTS.md)",
+        "ghost_position")
     wall_artificial_viscosity: bool = doc(
         "apply the water's artificial viscosity (E3–E6) against ghost walls too, to the normal "
         "velocity only (the wall stays free-slip): it damps impacts on walls", True)

@@ -74,6 +74,7 @@ class Simulation:
                             for _, lo, hi in scene.solid_boxes]
         self.has_walls = plan.has_walls
         self.wall_viscosity = cfg.numerics.wall_artificial_viscosity
+        self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
         self.use_diffusion = plan.density_diffusion != "none"
         self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
         self.viscosity = plan.laminar_viscosity
@@ -111,10 +112,15 @@ class Simulation:
             self.walls = ParticleSet("walls", scene.wall_x.shape[0], self.grid, deterministic)
             self.walls.add("x", real, (2,), state=True)
             self.walls.add("mass", real, state=True)
+            if self.mirror_sampling:
+                self.walls.add("x_mirror", real, (2,), state=True)
             self.walls.add("p", real)
             self.walls.add("rho", real)
             self.walls.add("v", real, (2,))
-            self.walls.upload(x=scene.wall_x, mass=water.density * scene.wall_volume)
+            ghost_arrays = dict(x=scene.wall_x, mass=water.density * scene.wall_volume)
+            if self.mirror_sampling:
+                ghost_arrays["x_mirror"] = scene.wall_mirror
+            self.walls.upload(**ghost_arrays)
             self.walls.sort()
 
         self.probe_names = [p.name for p in cfg.probes]
@@ -133,6 +139,8 @@ class Simulation:
                         force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
         self.dt_prev[None] = 0.0
         self.water.sort()
+        if self.walls is not None:               # ghost values at t = 0, for the outputs
+            self.walls_from_water(self.walls.n)
 
     # ----------------------------------------------------------- parameters
     def set_params(self, **values) -> None:
@@ -174,25 +182,30 @@ class Simulation:
 
     @ti.kernel
     def walls_from_water(self, n_walls: ti.i32):
-        """E30–E31: ghost values by Shepard interpolation of the water around each ghost.
-        Pressure with the Adami et al. (2012) hydrostatic term,
-        p_g = [Σ p_j W_gj V_j + g·Σ ρ_j (x_g - x_j) W_gj V_j] / Σ W_gj V_j, and ρ_g from
-        the EOS (E8). Velocity for a free-slip wall at rest: the interpolated
-        water velocity ṽ with its normal part mirrored, v_g = ṽ - 2 (ṽ·n) n, n along
-        Σ_j V_j ∇_g W_gj (towards the water), so the water sees the wall's tangential
-        flow field continue and its normal flow reflected."""
+        """E30–E31: ghost values by Shepard interpolation of the water, sampled around the
+        ghost itself (``ghost_sampling = "ghost_position"``) or around its mirror point
+        x_m across the wall (``"mirror_point"``, the fixed ghost points of Marrone et al.
+        2011). Pressure with the Adami et al. (2012) hydrostatic term,
+        p_g = Σ [p_j + ρ_j g·(x_g - x_j)] W_sj V_j / Σ W_sj V_j (s the sampling point), and
+        ρ_g from the EOS (E8). Velocity for a free-slip wall at rest: the interpolated water
+        velocity ṽ with its normal part mirrored, v_g = ṽ - 2 (ṽ·n) n, n towards the water
+        (x_m - x_g, or Σ_j V_j ∇_g W_gj around the ghost), so the water sees the tangential
+        flow continue into the wall and the normal flow reflected."""
         for g in range(n_walls):
             prm = self.params[None]
             xg = self.walls.x[g]
-            cx, cy = self.grid.cell_coords(xg)
+            xs = xg
+            if ti.static(self.mirror_sampling):
+                xs = self.walls.x_mirror[g]
+            cx, cy = self.grid.cell_coords(xs)
             weight_sum, pressure_sum = 0.0, 0.0
             velocity_sum = ti.Vector.zero(self.real, 2)
-            toward_water = ti.Vector.zero(self.real, 2)
+            toward_water = xs - xg
             for dy in range(-self.grid.reach, self.grid.reach + 1):
                 begin, end = self.water.cells.row_range(cx, cy, dy)
                 for j in range(begin, end):
-                    x_gj = xg - self.water.x[j]
-                    r2 = x_gj.norm_sqr()
+                    x_sj = xs - self.water.x[j]
+                    r2 = x_sj.norm_sqr()
                     if r2 < self.support2:
                         rho_j = self.water.rho[j]
                         volume_j = self.water.mass[j] / rho_j
@@ -200,11 +213,12 @@ class Simulation:
                         wt = boundary.shepard_weight(self.w(r, self.h), volume_j)
                         weight_sum += wt
                         pressure_sum += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
-                        pressure_sum += boundary.adami_hydrostatic_term(rho_j, x_gj, prm.gravity,
-                                                                        wt)
+                        pressure_sum += boundary.adami_hydrostatic_term(
+                            rho_j, xg - self.water.x[j], prm.gravity, wt)
                         velocity_sum += self.water.v[j] * wt
-                        if r2 > 0.0:
-                            toward_water += volume_j * self._grad_w(x_gj, r)
+                        if ti.static(not self.mirror_sampling):
+                            if r2 > 0.0:
+                                toward_water += volume_j * self._grad_w(x_sj, r)
             p = 0.0
             v = ti.Vector.zero(self.real, 2)
             if weight_sum > 0.0:

@@ -22,8 +22,9 @@ def test_water_scene_launches_only_its_plan(tmp_path):
     solver = {k: n for k, n in launched.items() if k in SOLVER_KERNELS}
     assert set(solver) == {"_sort", "walls_from_water", "water_rates", "water_leapfrog",
                            "_sample_probes"}
-    for name in ("walls_from_water", "water_rates", "water_leapfrog"):
+    for name in ("water_rates", "water_leapfrog"):
         assert solver[name] == steps                       # once per step
+    assert solver["walls_from_water"] == steps + 1         # and once for the t = 0 outputs
     assert solver["_sort"] == steps + 2                    # every step, + the initial sorts
     # nothing of the phases and terms the scene lacks: every other launch is Taichi's own
     # field access (snode readers/writers, numpy transfers)

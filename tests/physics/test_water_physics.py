@@ -75,3 +75,13 @@ def test_dam_break_energy_never_grows_and_no_particle_is_lost(tmp_path):
     assert energy["largest_rise_over_initial"] <= 0.0
     assert energy["final_J"] < 0.9 * energy["initial_J"]      # the impacts dissipate
     assert energy["n_water_min"] == energy["n_water_max"] == 800
+
+
+def test_mirror_point_ghosts_keep_the_dam_break_energy_from_rising(tmp_path):
+    cfg = load_config("configs/dam_break.toml", ["numerics.dx=0.03", "run.output_interval=0.875",
+                                                 "numerics.ghost_sampling=mirror_point"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    energy = result.summary["metrics"]["energy"]
+    assert result.summary["status"] == "completed"
+    assert energy["largest_rise_over_initial"] <= 0.0
+    assert energy["n_water_min"] == energy["n_water_max"] == 800

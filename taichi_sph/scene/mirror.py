@@ -1,0 +1,50 @@
+"""Mirror points of ghost particles: where the fluid is sampled for each ghost.
+
+A fixed ghost point takes the values of the fluid at its mirror image across the wall
+(Marrone et al. 2011, after Colagrossi & Landrini 2003): x_m = 2 x_b - x_g, with x_b the
+point of the wetted wall surface nearest to the ghost; a ghost under a corner mirrors
+through the corner. numpy only, computed once per scene.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+# The faces of the tank's boxes that water touches: (axis, side), side 1 = the upper face.
+TANK_WET_FACES = {"tank.floor": [(1, 1)], "tank.left": [(0, 1)], "tank.right": [(0, 0)],
+                  "tank.lid": [(1, 0)]}
+ALL_FACES = [(0, 0), (0, 1), (1, 0), (1, 1)]
+
+
+def _strictly_inside_any(points: np.ndarray, boxes) -> np.ndarray:
+    hit = np.zeros(points.shape[0], dtype=bool)
+    for _, lo, hi in boxes:
+        hit |= np.all((points > np.asarray(lo)) & (points < np.asarray(hi)), axis=1)
+    return hit
+
+
+def nearest_wet_surface(ghosts: np.ndarray, boxes, step: float) -> np.ndarray:
+    """For each ghost, the nearest point on a wetted face of any solid box that is not
+    covered by another box. Candidates: the ghost's projection on each wetted face,
+    clamped to the face (so face ends, the corners, are candidates too)."""
+    best = np.full(ghosts.shape, np.nan)
+    best_d2 = np.full(ghosts.shape[0], np.inf)
+    for name, lo, hi in boxes:
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        for axis, side in TANK_WET_FACES.get(name, ALL_FACES):
+            cand = np.clip(ghosts, lo, hi)
+            cand[:, axis] = hi[axis] if side else lo[axis]
+            outward = np.zeros(2)
+            outward[axis] = 1.0 if side else -1.0
+            open_side = ~_strictly_inside_any(cand + step * outward, boxes)
+            d2 = np.sum((cand - ghosts) ** 2, axis=1)
+            take = open_side & (d2 < best_d2)
+            best[take], best_d2[take] = cand[take], d2[take]
+    return best
+
+
+def mirror_points(ghosts: np.ndarray, boxes, dx: float) -> np.ndarray:
+    """x_m = 2 x_b - x_g for every ghost; ``boxes`` as (name, min, max)."""
+    if ghosts.shape[0] == 0:
+        return ghosts.copy()
+    surface = nearest_wet_surface(ghosts, boxes, step=1e-6 * dx)
+    return 2.0 * surface - ghosts
