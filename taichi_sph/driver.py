@@ -66,8 +66,7 @@ def describe(cfg: SceneConfig):
 
 
 def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
-             kernel_profiler: bool = False,
-             evaluate: bool = True) -> RunResult:
+             kernel_profiler: bool = False, evaluate: bool = True) -> RunResult:
     """Run ``cfg`` to its end time, writing the run folder ``out_dir``."""
     from .core.backend import init_taichi  # taichi is imported only when a run starts
     from .solver.simulation import InstabilityError, Simulation
@@ -130,7 +129,6 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         sim.step()                      # the first step compiles every kernel of the plan
         compile_s = time.perf_counter() - wall_start
         run_start = time.perf_counter()
-        steps_timed = 0
         record()
         while sim.time < cfg.run.end_time - 1e-12:
             if cfg.run.max_steps and sim.steps >= cfg.run.max_steps:
