@@ -1,7 +1,7 @@
 """Cell-linked neighbour search: a uniform grid of cells (side 2h by default), counting sort.
 
 Each particle set keeps its particles *stored in cell order*: after ``CellList.build``
-the set moves its state to the sorted slots (``ParticleSet.reorder``), so that the
+the set moves its state to the sorted slots (``ParticleSet.sort``), so that the
 particles of one cell, and of a whole row of three neighbouring cells, are
 contiguous in memory. A neighbour loop then visits one contiguous index range
 per row of cells (DualSPHysics' layout): no neighbour list is stored at all.
