@@ -322,6 +322,8 @@ def _check_validation(cfg: SceneConfig, source) -> None:
     if v.front is not None:
         _require(v.front.column_width > 0, "validation.front.column_width", v.front.column_width,
                  "a column width a > 0 in m", source)
+        _require(v.front.gate_time_shift_T >= 0, "validation.front.gate_time_shift_T",
+                 v.front.gate_time_shift_T, "a delay ≥ 0 in units of sqrt(a/2g)", source)
         for i, ref in enumerate(v.front.references):
             _check_reference(ref, f"validation.front.references[{i}]", source, reference_path)
     if v.hydrostatic is not None:

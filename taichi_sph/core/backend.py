@@ -1,5 +1,8 @@
 """Starting Taichi on the backend a config or the command line asks for."""
+import re
+
 import taichi as ti
+
 
 class BackendError(RuntimeError):
     """The backend a config asks for cannot be started here."""
@@ -37,11 +40,9 @@ def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
 def launched_kernels() -> dict[str, int]:
     """Kernels launched since ``ti.init(kernel_profiler=True)``, by name, with launch counts
     (offloaded tasks of one launch counted once). Shows that a scene runs only its passes."""
-    import re
-
     from taichi.lang import impl
     ti.sync()
-    counts: dict[str, set] = {}
+    counts: dict[str, list[str]] = {}
     for record in impl.get_runtime().prog.get_kernel_profiler_records():
         match = re.match(r"(.+?)_c\d+_\d+_kernel_(\d+)_", record.name)
         name, task = (match.group(1), match.group(2)) if match else (record.name, "0")

@@ -37,8 +37,7 @@ class CsvLog:
         self._writer.writerow(columns)
 
     def write(self, values) -> None:
-        self._writer.writerow([f"{float(v):.9g}" for v in values])
-        self._file.flush()
+        self.write_rows([values])
 
     def write_rows(self, rows) -> None:
         self._writer.writerows([[f"{float(v):.9g}" for v in row] for row in rows])

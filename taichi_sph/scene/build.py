@@ -40,9 +40,14 @@ class Scene:
     water: ParticleArrays | None
     wall_x: np.ndarray                      # (Ng, 2) ghost positions, m
     wall_volume: np.ndarray                 # (Ng,) ghost volumes, m² (per unit depth)
-    wall_mirror: np.ndarray                 # (Ng, 2) mirror points the ghosts sample, m
     solid_boxes: list[tuple[str, tuple, tuple]] = field(default_factory=list)
     water_sound_speed: derived.SoundSpeed | None = None
+
+    @property
+    def wall_mirror(self) -> np.ndarray:
+        """(Ng, 2) the ghosts' mirror points across the wall, m (for ghost_sampling =
+        "mirror_point"; computed when asked for)."""
+        return mirror_points(self.wall_x, self.solid_boxes, self.cfg.numerics.dx)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -87,5 +92,4 @@ def build_scene(cfg: SceneConfig) -> Scene:
     wall_x = np.concatenate(wall_points) if wall_points else np.zeros((0, 2))
     wall_volume = np.concatenate(wall_volumes) if wall_volumes else np.zeros(0)
     return Scene(cfg=cfg, h=derived.smoothing_length(cfg), water=water, wall_x=wall_x,
-                 wall_volume=wall_volume, wall_mirror=mirror_points(wall_x, boxes, cfg.numerics.dx),
-                 solid_boxes=boxes, water_sound_speed=c0)
+                 wall_volume=wall_volume, solid_boxes=boxes, water_sound_speed=c0)

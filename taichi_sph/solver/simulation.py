@@ -304,9 +304,9 @@ class Simulation:
                 # wall pair. With the particle's tension, thin run-up films stick to walls
                 # and pass through them (H/Δx = 40); with the ghost's, water in tension
                 # after the impact is drawn through the floor (H/Δx = 80). The price: a
-                # wall that only pushes returns a little of a reflected rarefaction's
-                # energy (a rise of 2e-3 of E0 at most, in a column's first acoustic
-                # transient; none in the dam break).
+                # wall that only pushes holds back a little of a reflected rarefaction's
+                # energy and returns it late (in the dam break, a transient of at most
+                # 1.8e-4 E0 for about 4 ms at the first reflection off the back wall).
                 p_wall_i = ti.max(p_i, 0.0)
                 for dy in range(-self.grid.reach, self.grid.reach + 1):
                     begin, end = self.walls.cells.row_range(cx, cy, dy)

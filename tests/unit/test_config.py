@@ -415,3 +415,15 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     assert "numerics.dx" in proc.stderr
     assert "config error in dam_break.toml" in proc.stderr
     assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("key, value, phrase", [
+    ("validation.front.gate_time_shift_T", "-1", "a delay ≥ 0"),
+    ("validation.pressure_filter_T", "-0.1", "a filter width ≥ 0"),
+    ("numerics.ghost_sampling", "mirror", "one of 'ghost_position', 'mirror_point'"),
+    ("numerics.wall_artificial_viscosity", "1", "true or false"),
+])
+def test_validation_and_wall_keys_are_checked(key, value, phrase):
+    with pytest.raises(ConfigError) as info:
+        load_config(REPO / "configs" / "martin_moyce.toml", [f"{key}={value}"])
+    assert info.value.key == key and phrase in str(info.value)
