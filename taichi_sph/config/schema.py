@@ -27,6 +27,10 @@ WallNormal = Literal["kernel_gradient", "geometric"]
 WallGradient = Literal["kernel", "capped"]
 WallTension = Literal["push_only", "hold_off_face"]
 ProbeQuantity = Literal["pressure"]
+RenderBackend = Literal["auto", "ggui", "headless"]
+ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
+Colormap = Literal["viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm",
+                   "RdBu_r", "Blues", "jet"]
 
 KERNELS = get_args(Kernel)
 PHASES = get_args(Phase)
@@ -95,12 +99,14 @@ class NumericsConfig:
         "Wendland C2, after Thomas & Couchman 1992: a ghost's push does not weaken as a "
         "particle comes closer). A study option: see benchmarks/WALL_STUDY.md", "kernel")
     wall_tension: WallTension = doc(
-        "whether a wall holds water in tension: push_only (both pressures of the wall pair "
-        "taken ≥ 0: walls push and never pull) or hold_off_face (a particle at least 0.4 Δx "
-        "off the wall's face, near its natural standoff of Δx/2, keeps its tension in the "
-        "pair, as the atmosphere holds real water to a wall; closer in the wall only pushes, "
-        "so that tension never draws water into it). hold_off_face keeps the dam break's "
-        "energy from ever rising; see benchmarks/RESULTS.md", "push_only")
+        "whether a wall holds water in tension: hold_off_face (the default: a particle at "
+        "least 0.4 Δx off the wall's face, near its natural standoff of Δx/2, that moves away "
+        "from a ghost keeps both pressures of that pair, tension included, as the atmosphere "
+        "holds real water to a wall; otherwise they are taken ≥ 0, so tension only slows a "
+        "separation and never draws water in) or push_only (both pressures always taken "
+        "≥ 0: walls push and never pull, which lets the wall's continuity term stretch water "
+        "it does not hold, and the dam break's energy rises by 1e-4 E0 at the first "
+        "reflection off the back wall); see benchmarks/RESULTS.md", "hold_off_face")
     wall_density_diffusion: bool = doc(
         "let the δ-SPH term (E12–E13) act between water and ghosts too, as between the water "
         "and its mirror images of Marrone et al. 2011 (the ghost's ρ carries the Adami "
@@ -233,6 +239,41 @@ class ValidationConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class RenderConfig:
+    backend: RenderBackend = doc(
+        "how pictures are drawn: ggui (Taichi's GGUI off-screen, needs Vulkan: lavapipe on a "
+        "CPU machine), headless (a NumPy rasteriser, no Vulkan) or auto (GGUI if it starts, "
+        "else headless, saying which)", "auto")
+    width: int = doc("picture width, px (made even for MP4)", 1280)
+    height: int = doc("picture height, px; 0 follows the region's aspect", 0)
+    fps: float = doc("video frames per second", 30.0)
+    frame_interval: float = doc(
+        "simulated time between video frames of a run with --video, s; 0 takes "
+        "run.output_interval (render RUN_DIR draws every saved frame)", 0.0)
+    color_by: ColourBy = doc(
+        "phase (the paper's palette: water blue, immobile sediment red, erodible sediment "
+        "green) or a field: pressure, vertical_stress, speed, sqrt_j2, plastic_strain (the "
+        "last two on sediment only)", "phase")
+    colormap: Colormap = doc("matplotlib colour map for a field", "viridis")
+    range: Vec2 = doc(
+        "colour bar range of the field in its shown unit (kPa, m/s); (0, 0) takes a physical "
+        "default: pressure 0 to ρgH of the tallest body, vertical stress -ρgH to 0, speed 0 "
+        "to sqrt(2gH)", (0.0, 0.0))
+    region_min: Vec2 = doc("lower-left corner of the region shown, m; region_min = region_max "
+                           "shows the walls and bodies with a margin of 2Δx", (0.0, 0.0))
+    region_max: Vec2 = doc("upper-right corner of the region shown, m", (0.0, 0.0))
+    particle_radius: float = doc("drawn particle radius in Δx (0.6: a disc a little larger "
+                                 "than the particle's area Δx², so a body reads as one "
+                                 "colour); at least one pixel", 0.6)
+    interfaces: bool = doc("draw the free surface, water–sediment and erodible–immobile "
+                           "interfaces (column scan, taichi_sph/validation/interfaces.py)", False)
+    walls: bool = doc("draw the ghost walls", True)
+    clock: bool = doc("print the simulated time (and T = t·sqrt(g/H)) in the picture", True)
+    gif: bool = doc("write a GIF beside the MP4", False)
+    gif_width: int = doc("width of the GIF, px (GIFs are large)", 480)
+
+
+@dataclass(frozen=True, kw_only=True)
 class SceneConfig:
     """A whole scene: the root of a TOML config."""
     case: CaseConfig = doc("what the case is", required=True)
@@ -246,3 +287,5 @@ class SceneConfig:
     probes: tuple[ProbeConfig, ...] = doc("point probes", factory=tuple)
     validation: ValidationConfig = doc("comparison with reference data",
                                        factory=lambda: ValidationConfig())
+    render: RenderConfig = doc("pictures and videos (taichi-sph render, run --video, --gui)",
+                               factory=lambda: RenderConfig())

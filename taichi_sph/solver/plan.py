@@ -73,8 +73,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                 wall.append("capped kernel gradient")
             if n.wall_density_diffusion and n.density_diffusion != "none":
                 wall.append("δ-SPH term with ghosts")
-            if n.wall_tension == "hold_off_face":
-                wall.append("holds water in tension off its face")
+            wall.append("holds water in tension off its face" if n.wall_tension == "hold_off_face"
+                        else "pushes only")
             if n.wall_normal == "geometric" or n.ghost_sampling == "mirror_point":
                 wall.append("geometric normal")
             terms.append("ghost walls (" + ", ".join(wall) + ")")

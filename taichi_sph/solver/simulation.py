@@ -78,8 +78,8 @@ class Simulation:
         self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
         self.geometric_normal = (cfg.numerics.wall_normal == "geometric"
                                  and not self.mirror_sampling)
-        # wall_tension = "hold_off_face": particles at least this far off the face keep
-        # their tension in the wall pair (the natural standoff is Δx/2).
+        # wall_tension = "hold_off_face" (the default): particles at least this far off
+        # the face keep their tension in the wall pair (the natural standoff is Δx/2).
         self.hold_tension = cfg.numerics.wall_tension == "hold_off_face"
         self.hold_distance = HOLD_OFF_FACE * cfg.numerics.dx
         # The water–ghost pair's gradient: with "capped", |dW/dr| never falls below its
@@ -90,8 +90,6 @@ class Simulation:
         self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
         self.wall_diffusion = self.use_diffusion and cfg.numerics.wall_density_diffusion
         self.viscosity = plan.laminar_viscosity
-        self.time = 0.0
-        self.steps = 0
 
         water = cfg.materials.water
         self.params = ti.Struct.field({
@@ -117,7 +115,6 @@ class Simulation:
         wp.add("drho", real)
         if self.viscosity == "newtonian_stress":
             wp.add("tau", real, (2, 2))
-        wp.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
 
         self.walls = None
         if plan.has_walls:
@@ -162,6 +159,14 @@ class Simulation:
                         delta=cfg.numerics.delta, mu=water.dynamic_viscosity,
                         gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
                         force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
+        self.reset()
+
+    def reset(self) -> None:
+        """Put the water back in the scene's initial state at t = 0 (the parameters set
+        with :meth:`set_params` stay as they are)."""
+        w = self.scene.water
+        self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
+        self.time, self.steps = 0.0, 0
         self.dt_prev[None] = 0.0
         self.water.sort()
         if self.walls is not None:               # ghost values at t = 0, for the outputs
@@ -284,10 +289,11 @@ class Simulation:
         viscosity (E10–E11 or Morris 1997), and the ghost walls (free slip, Adami et
         al. 2012: pressure and continuity with the ghost's mirrored velocity, plus the
         artificial viscosity if ``wall_artificial_viscosity``; no laminar stress). In the
-        wall pair both pressures are taken ≥ 0: walls push water and never pull it; with
-        ``wall_gradient = "capped"`` its |dW/dr| is held at the peak for r inside it. With
-        ``wall_tension = "hold_off_face"`` a particle at least 0.4 Δx off the face keeps its
-        tension in the pair (the wall holds it), and only closer in is it taken ≥ 0."""
+        wall pair both pressures are taken ≥ 0 (walls push and never pull), except, with
+        ``wall_tension = "hold_off_face"`` (the default), for a particle at least 0.4 Δx off
+        the face that moves away from the ghost: that pair keeps both pressures as they
+        are, so the wall holds water in tension as it separates. With ``wall_gradient =
+        "capped"`` the pair's |dW/dr| is held at the peak for r inside it."""
         self.max_speed2[None] = 0.0
         self.max_accel2[None] = 0.0
         for i in range(n):
@@ -331,14 +337,13 @@ class Simulation:
                             acc += fluid.morris_viscous_acceleration(
                                 prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
             if ti.static(self.has_walls):
-                # Walls push water and never pull it: both pressures are taken ≥ 0 in the
-                # wall pair. With the particle's tension, thin run-up films stick to walls
-                # and pass through them (H/Δx = 40); with the ghost's, water in tension
-                # after the impact is drawn through the floor (H/Δx = 80). The price: a
-                # wall that only pushes lets its continuity term stretch water it does not
-                # hold (in the dam break, 1.3e-4 E0 for about 4 ms at the first reflection
-                # off the back wall); wall_tension = "hold_off_face" holds the water that
-                # sits near its natural standoff, and the energy never rises.
+                # Walls push and never pull (both pressures of the pair taken ≥ 0), but
+                # for a particle near its natural standoff that is leaving the ghost
+                # (hold_off_face): a wall that only pushes lets its continuity term stretch
+                # water it does not hold (in the dam break, 1.3e-4 E0 for about 4 ms at the
+                # first reflection off the back wall). Holding tension any closer, or
+                # for approaching particles too, draws water through the floor after the
+                # impact (H/Δx = 80); with the pull only slowing a separation it cannot.
                 p_wall_i = ti.max(p_i, 0.0)
                 for dy in range(-self.grid.reach, self.grid.reach + 1):
                     begin, end = self.walls.cells.row_range(cx, cy, dy)
@@ -353,14 +358,21 @@ class Simulation:
                             v_ig = vi - self.walls.v[g]
                             drho += fluid.continuity_term(rho_i, mass_g / rho_g, v_ig, grad_w)
                             p_pair_i = p_wall_i
+                            p_pair_g = ti.max(self.walls.p[g], 0.0)
                             if ti.static(self.hold_tension):
+                                # Held: off the face and leaving this ghost (v_ig·x_ig > 0),
+                                # so the pull only slows that pair's separation and never
+                                # draws a particle in. (Judged per particle instead, by
+                                # v_i·n > 0, a ghost the particle slides towards pulls it
+                                # on: the Martin & Moyce column gains 4.6e-2 E0 at its
+                                # impact; see benchmarks/WALL_STUDY.md.)
                                 off_face = (x_ig.dot(self.walls.normal[g])
                                             - self.walls.depth[g])
-                                if off_face >= self.hold_distance:
+                                if off_face >= self.hold_distance and v_ig.dot(x_ig) > 0.0:
                                     p_pair_i = p_i
+                                    p_pair_g = self.walls.p[g]
                             acc += fluid.pressure_acceleration(
-                                p_pair_i, ti.max(self.walls.p[g], 0.0), rho_i, rho_g, mass_g,
-                                grad_w)
+                                p_pair_i, p_pair_g, rho_i, rho_g, mass_g, grad_w)
                             if ti.static(self.wall_diffusion):
                                 rho_h_gi = 0.0
                                 if ti.static(self.use_fourtakas):

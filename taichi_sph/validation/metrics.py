@@ -150,12 +150,18 @@ def compare_pressure(
     ref_P: ArrayLike,
     *,
     rmse_interval: tuple[float, float] = (2.0, 6.5),
+    sim_P_unfiltered: ArrayLike | None = None,
     **metric_kw: float | tuple[float, float],
 ) -> dict[str, float | int | dict[str, float]]:
     """Compare a simulated wall-pressure history with a reference one (both T, P normalised).
 
     ``metric_kw`` (plateau, impact_threshold, peak_window) go to :func:`pressure_metrics`, which
     is applied to both; ``sim_T`` must strictly increase, the reference may be scattered.
+    ``sim_P`` may be a smoothed record (:func:`running_mean`); its unsmoothed values, given as
+    ``sim_P_unfiltered`` on the same T, are then what the impact time is read from. A centred
+    mean moves a sharp rise earlier by up to half its width, the more the higher the spike
+    behind it (a jump to P = 5 read through ΔT = 0.1 crosses P = 0.1 at 0.048 before the
+    jump), which would tie the impact's timing to the first peak's height.
     Returns the two metric dicts under ``sim`` and ``ref`` and:
 
     - ``impact_time_error`` = sim - ref (in units of sqrt(H/g));
@@ -168,6 +174,8 @@ def compare_pressure(
     """
     sim = pressure_metrics(sim_T, sim_P, **metric_kw)
     ref = pressure_metrics(ref_T, ref_P, **metric_kw)
+    if sim_P_unfiltered is not None:
+        sim["impact_time"] = pressure_metrics(sim_T, sim_P_unfiltered, **metric_kw)["impact_time"]
 
     t_sim, p_sim = _series(sim_T, sim_P, "simulated pressure")
     _require_increasing(t_sim, "sim_T")

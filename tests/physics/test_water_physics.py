@@ -67,17 +67,21 @@ def test_double_precision_runs_the_same_case(tmp_path):
 
 def test_dam_break_energy_never_grows_and_no_particle_is_lost(tmp_path):
     """The paper's dam break at H/Δx = 20 through both impacts (T = 7): kinetic + potential
-    + compressional energy never exceeds its initial value, and the count stays."""
+    + compressional energy never rises from one 5 ms sample to the next (so never exceeds
+    its initial value either), and the count stays."""
     cfg = load_config("configs/dam_break.toml", ["numerics.dx=0.03", "run.output_interval=0.875"])
     result = run_case(cfg, tmp_path / "run", progress=False)
     energy = result.summary["metrics"]["energy"]
     assert result.summary["status"] == "completed"
+    assert energy["largest_step_rise_over_initial"] <= 0.0
     assert energy["largest_rise_over_initial"] <= 0.0
     assert energy["final_J"] < 0.9 * energy["initial_J"]      # the impacts dissipate
     assert energy["n_water_min"] == energy["n_water_max"] == 800
 
 
-def test_mirror_point_ghosts_keep_the_dam_break_energy_from_rising(tmp_path):
+def test_mirror_point_ghosts_keep_the_dam_break_energy_below_its_start(tmp_path):
+    """Mirror-point ghosts: the energy never exceeds its initial value (it does rise between
+    samples later, by 9.5e-4 E0 at t = 0.65 s at this resolution)."""
     cfg = load_config("configs/dam_break.toml", ["numerics.dx=0.03", "run.output_interval=0.875",
                                                  "numerics.ghost_sampling=mirror_point"])
     result = run_case(cfg, tmp_path / "run", progress=False)
@@ -90,10 +94,11 @@ def test_mirror_point_ghosts_keep_the_dam_break_energy_from_rising(tmp_path):
 def test_capped_wall_gradient_holds_the_walls_without_wall_artificial_viscosity(tmp_path):
     """With the kernel's own gradient and no artificial viscosity against walls, a particle
     of the dam break at H/Δx = 40 passes the back wall's first ghost layer at t = 0.81 s
-    (benchmarks/WALL_STUDY.md). Capping |dW/dr| in the wall pair keeps every particle in
-    the tank past that time."""
+    (benchmarks/WALL_STUDY.md). Capping |dW/dr| in the wall pair of walls that only push
+    keeps every particle in the tank past that time."""
     cfg = load_config("configs/dam_break.toml",
                       ["run.end_time=0.85", "run.output_interval=0.85",
+                       "numerics.wall_tension=push_only",
                        "numerics.wall_artificial_viscosity=false",
                        "numerics.wall_gradient=capped"])
     result = run_case(cfg, tmp_path / "run", progress=False)
@@ -144,16 +149,23 @@ def test_geometric_wall_normal_leaves_a_sliding_slab_alone(tmp_path):
     assert last["bottom_p"] == pytest.approx(hydrostatic, rel=0.15)
 
 
-def test_a_wall_that_holds_water_off_its_face_cuts_the_energy_transient(tmp_path):
+@pytest.mark.parametrize("tension, bound", [("hold_off_face", (None, 1e-5)),
+                                            ("push_only", (1e-4, None))])
+def test_a_wall_that_holds_water_off_its_face_cuts_the_energy_transient(tmp_path, tension,
+                                                                        bound):
     """At H/Δx = 40 the release wave's reflection off the back wall (t ≈ 0.04 s) puts the
     first column of water into tension. Sampled every 0.5 ms, a wall that only pushes lets
-    the energy rise there by 2.7e-4 E0; holding the water that sits off the face leaves
-    4e-6 (the leap-frog's own start-up wiggle is 1e-6), so the rise stays below 1e-5."""
+    the energy rise there by 2.7e-4 E0; holding the water that sits off the face (the
+    default) leaves 2e-6, the leap-frog's own start-up wiggle (it shrinks with dt), below 1e-5."""
     cfg = load_config("configs/dam_break.toml",
                       ["run.end_time=0.1", "run.output_interval=0.1",
-                       "run.series_interval=0.0005", "numerics.wall_tension=hold_off_face"])
+                       "run.series_interval=0.0005", f"numerics.wall_tension={tension}"])
     result = run_case(cfg, tmp_path / "run", progress=False)
     energy = result.summary["metrics"]["energy"]
     assert result.summary["status"] == "completed"
-    assert energy["largest_rise_over_initial"] < 1e-5
+    low, high = bound
+    if low is not None:
+        assert energy["largest_rise_over_initial"] > low
+    if high is not None:
+        assert energy["largest_rise_over_initial"] < high
     assert energy["n_water_min"] == energy["n_water_max"] == 3200

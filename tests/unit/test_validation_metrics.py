@@ -108,6 +108,21 @@ def test_compare_pressure_time_shift_and_offset() -> None:
     assert offset["plateau_error"] == pytest.approx(0.05 / 0.55)
 
 
+def test_impact_time_is_read_from_the_unfiltered_record() -> None:
+    # A jump to P = 5 at T = 2.5: a centred mean over 0.1 crosses P = 0.1 at 2.452, before the
+    # water arrives; given the raw record the impact is read where the pressure rises.
+    t = np.linspace(2.0, 5.0, 30001)
+    p_raw = np.where(t >= 2.5, 5.0, 0.0)
+    p_filtered = metrics.running_mean(t, p_raw, 0.1)
+    ref = metrics.compare_pressure(t, p_raw, t, p_raw)
+    assert ref["impact_time_error"] == pytest.approx(0.0, abs=1e-9)
+    smoothed = metrics.compare_pressure(t, p_filtered, t, p_raw)
+    assert smoothed["impact_time_error"] == pytest.approx(-0.048, abs=2e-4)
+    c = metrics.compare_pressure(t, p_filtered, t, p_raw, sim_P_unfiltered=p_raw)
+    assert c["impact_time_error"] == pytest.approx(0.0, abs=1e-4)
+    assert c["first_peak_error"] == smoothed["first_peak_error"]   # peaks stay filtered
+
+
 def test_compare_pressure_ignores_reference_outside_simulated_range() -> None:
     t_ref, p_ref = synthetic_pressure()
     short = t_ref <= 3.0
