@@ -9,11 +9,12 @@ SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 
 # Python with venv; Mesa's software Vulkan (lavapipe) so GGUI renders off-screen on a
-# CPU-only machine. (Videos use imageio-ffmpeg's own ffmpeg: no system ffmpeg needed.)
+# CPU-only machine; Xvfb (with xauth, which xvfb-run uses) for the live sandbox's test on a
+# machine without a screen. (Videos use imageio-ffmpeg's own ffmpeg: no system ffmpeg.)
 if command -v apt-get >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends \
-        python3 python3-pip python3-venv mesa-vulkan-drivers libvulkan1 >/dev/null
+        python3 python3-pip python3-venv mesa-vulkan-drivers libvulkan1 xvfb xauth >/dev/null
 fi
 
 if [ ! -x .venv/bin/python ]; then

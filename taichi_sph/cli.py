@@ -1,9 +1,11 @@
-"""Command line: ``taichi-sph run | check | validate``.
+"""Command line: ``taichi-sph run | check | validate | render``.
 
 ``check`` reads and checks a config and prints what the run would do without
-starting Taichi. ``run`` runs it into a run folder. ``validate`` runs it (or takes
+starting Taichi. ``run`` runs it into a run folder (``--video``: and its MP4, drawn as it
+runs; ``--gui``: in the live sandbox window instead). ``validate`` runs it (or takes
 an existing run folder) and writes the comparison with the reference data: the
-metrics (``metrics.json``) and overlay plots (PNG).
+metrics (``metrics.json``) and overlay plots (PNG). ``render`` draws a run folder's
+saved frames into an MP4 (and GIF), with a still and the comparison plots.
 """
 from __future__ import annotations
 
@@ -13,7 +15,10 @@ import sys
 import time
 from pathlib import Path
 
+from typing import get_args
+
 from .config import ConfigError, load_config
+from .config.schema import Arch, ColourBy, Colormap, RenderBackend
 
 EXIT_CONFIG, EXIT_UNSTABLE = 2, 3
 
@@ -34,13 +39,38 @@ def _parser() -> argparse.ArgumentParser:
 
     def run_args(sp):
         sp.add_argument("--out", help="run folder (default: runs/<case>-<date-time>)")
-        sp.add_argument("--arch", choices=["cpu", "cuda", "vulkan", "auto"],
+        sp.add_argument("--arch", choices=get_args(Arch),
                         help="Taichi backend (overrides run.arch)")
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
+        sp.add_argument("--video", action="store_true",
+                        help="write the run's MP4 while it runs (render.* keys; see render)")
+        render_args(sp)
+
+    def render_args(sp):
+        g = sp.add_argument_group("pictures (each is a render.* key of the config)")
+        g.add_argument("--backend", choices=get_args(RenderBackend))
+        g.add_argument("--color-by", choices=get_args(ColourBy))
+        g.add_argument("--colormap", choices=get_args(Colormap), help="matplotlib colour map")
+        g.add_argument("--range", nargs=2, type=float, metavar=("LO", "HI"),
+                       help="colour bar range in the field's shown unit (kPa, m/s)")
+        g.add_argument("--fps", type=float)
+        g.add_argument("--width", type=int, help="picture width, px")
+        g.add_argument("--height", type=int, help="picture height, px (0: region's aspect)")
+        g.add_argument("--region", nargs=4, type=float, metavar=("X0", "Y0", "X1", "Y1"),
+                       help="region shown, m")
+        g.add_argument("--radius", type=float, help="particle radius in Δx")
+        g.add_argument("--interfaces", action="store_true", default=None,
+                       help="draw the free surface and sediment interfaces")
+        g.add_argument("--gif", action="store_true", default=None, help="a GIF beside the MP4")
 
     sp = sub.add_parser("run", help="run a scene and write its run folder")
     scene_args(sp)
     run_args(sp)
+    sp.add_argument("--gui", action="store_true",
+                    help="open the live sandbox (GGUI window: pause, step, reset, sliders)")
+    sp.add_argument("--gui-frames", type=int, default=0,
+                    help="close the sandbox after this many frames (0: when closed)")
+    sp.add_argument("--screenshot", help="save the sandbox's last frame as this PNG")
     sp = sub.add_parser("check", help="print counts, h, c0, dt limits and passes; no Taichi")
     scene_args(sp)
     sp.add_argument("--json", action="store_true", help="print as JSON")
@@ -51,7 +81,39 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key (as for run)")
     run_args(sp)
+    sp = sub.add_parser("render", help="draw a run folder's frames into an MP4 (GIF), a still "
+                                       "and its comparison plots")
+    sp.add_argument("run_dir", help="run folder written by taichi-sph run")
+    sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a render.* key (as for run)")
+    sp.add_argument("--out", help="video path (default RUN_DIR/<case>_<colour>.mp4)")
+    sp.add_argument("--still-time", type=float, help="time of the PNG still, s (default: last)")
+    render_args(sp)
     return p
+
+
+def _render_overrides(args) -> list[str]:
+    """The picture flags as render.* overrides, checked like the file."""
+    out = []
+    flags = {"backend": "backend", "color_by": "color_by", "colormap": "colormap",
+             "fps": "fps", "width": "width", "height": "height", "radius": "particle_radius",
+             "interfaces": "interfaces", "gif": "gif"}
+    for attr, key in flags.items():
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        if isinstance(value, bool):
+            out.append(f"render.{key}={'true' if value else 'false'}")
+        elif isinstance(value, str):
+            out.append(f"render.{key}={value!r}".replace("'", '"'))
+        else:
+            out.append(f"render.{key}={value!r}")
+    if getattr(args, "range", None):
+        out.append(f"render.range={list(args.range)!r}")
+    if getattr(args, "region", None):
+        x0, y0, x1, y1 = args.region
+        out += [f"render.region_min={[x0, y0]!r}", f"render.region_max={[x1, y1]!r}"]
+    return out
 
 
 def _default_out(cfg) -> Path:
@@ -84,9 +146,11 @@ def _print_check(info: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        if args.command == "render":
+            return _render(args)
         if args.command == "validate" and Path(args.config).is_dir():
             return _validate_existing(Path(args.config))
-        overrides = list(args.overrides)
+        overrides = list(args.overrides) + _render_overrides(args)
         if getattr(args, "arch", None):       # --arch is run.arch, checked like the file
             overrides.append(f"run.arch={args.arch}")
         cfg = load_config(args.config, overrides)
@@ -106,9 +170,16 @@ def main(argv: list[str] | None = None) -> int:
     from .core.backend import BackendError
     from .driver import run_case
     from .solver.simulation import InstabilityError
+    if args.command == "run" and args.gui:
+        from .render.sandbox import run_sandbox
+        return run_sandbox(cfg, max_frames=args.gui_frames, screenshot=args.screenshot)
+    if args.video and not (cfg.render.frame_interval or cfg.run.output_interval):
+        print("taichi-sph: --video needs render.frame_interval or run.output_interval > 0 "
+              "(the simulated time between video frames)", file=sys.stderr)
+        return EXIT_CONFIG
     out = Path(args.out) if args.out else _default_out(cfg)
     try:
-        result = run_case(cfg, out, progress=not args.quiet)
+        result = run_case(cfg, out, progress=not args.quiet, video=args.video)
     except BackendError as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
@@ -127,6 +198,32 @@ def main(argv: list[str] | None = None) -> int:
           f"compile), {rate / 1e6 if rate else 0:.2f} M particle-steps/s -> {result.run_dir}")
     if args.command == "validate":
         _write_validation(cfg, result.run_dir)
+    return 0
+
+
+def _render(args) -> int:
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "config.toml").is_file():
+        print(f"taichi-sph: {run_dir} is not a run folder (it has no config.toml)",
+              file=sys.stderr)
+        return EXIT_CONFIG
+    bad = [o for o in args.overrides if not o.strip().startswith("render.")]
+    if bad:
+        print(f"taichi-sph: render --set takes render.* keys only, not {bad[0]!r}: the run "
+              "is already made", file=sys.stderr)
+        return EXIT_CONFIG
+    cfg = load_config(run_dir / "config.toml", list(args.overrides) + _render_overrides(args))
+    from .render import VideoError, render_run
+    try:
+        result = render_run(run_dir, cfg, out=args.out, still_time=args.still_time)
+    except (FileNotFoundError, VideoError) as err:
+        print(f"taichi-sph: {err}", file=sys.stderr)
+        return EXIT_CONFIG
+    print(f"still: {result.still}")
+    if result.gif:
+        print(f"gif: {result.gif}")
+    for p in result.plots:
+        print(f"plot: {p}")
     return 0
 
 

@@ -66,8 +66,11 @@ def describe(cfg: SceneConfig):
 
 
 def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
-             kernel_profiler: bool = False, evaluate: bool = True) -> RunResult:
-    """Run ``cfg`` to its end time, writing the run folder ``out_dir``."""
+             kernel_profiler: bool = False, evaluate: bool = True,
+             video: bool = False) -> RunResult:
+    """Run ``cfg`` to its end time, writing the run folder ``out_dir``; with ``video`` also
+    its MP4 (``cfg.render``), drawn as it runs. Without it nothing of the renderer is
+    imported or run."""
     from .core.backend import init_taichi  # taichi is imported only when a run starts
     from .solver.simulation import InstabilityError, Simulation
 
@@ -95,6 +98,11 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
     series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
     bar = Progress(cfg.run.end_time, n_water, enabled=progress)
+    live = None
+    if video:
+        from .render import LiveVideo
+        live = LiveVideo(cfg, folder.path, scene.wall_x, log=bar.message)
+        video_clock = _Every(live.interval)
 
     probe_times: list[float] = []
 
@@ -110,8 +118,11 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                 flush_probes()
         want_series = series_clock.due(t, force=final)
         want_frame = frame_clock is not None and frame_clock.due(t, force=final)
-        if want_series or want_frame:
+        want_video = live is not None and video_clock.due(t, force=final)
+        if want_series or want_frame or want_video:
             state = sim.water_state()
+            if want_video:
+                live.add(t, "water", _frame_arrays(state))
             if want_series:
                 e = diagnostics.water_energy(state, cfg.numerics.gravity, water.density,
                                              plan.sound_speed.value)
@@ -124,11 +135,17 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     status, message, failure = "completed", "", None
     compile_s = run_s = 0.0
     run_start = steps_timed = 0
+
+    def drawing_s():                    # time spent drawing the video so far
+        return live.seconds if live is not None else 0.0
+
+    drawn_before = 0.0
     try:
         record()
         sim.step()                      # the first step compiles every kernel of the plan
-        compile_s = time.perf_counter() - wall_start
+        compile_s = time.perf_counter() - wall_start - drawing_s()
         run_start = time.perf_counter()
+        drawn_before = drawing_s()
         record()
         while sim.time < cfg.run.end_time - 1e-12:
             if cfg.run.max_steps and sim.steps >= cfg.run.max_steps:
@@ -138,17 +155,21 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
             steps_timed += 1
             record()
             bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
-        run_s = time.perf_counter() - run_start
+        run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
         record(final=True)
     except (InstabilityError, KeyboardInterrupt) as err:
-        run_s = time.perf_counter() - run_start if compile_s else 0.0
+        run_s = (time.perf_counter() - run_start - (drawing_s() - drawn_before)
+                 if compile_s else 0.0)
         steps_timed = max(sim.steps - 1, 0)
         status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
         message, failure = str(err) or "interrupted by the user", err
-        folder.write_frame(sim.time, "water", _frame_arrays(sim.water_state()),
-                           suffix=f"_{status}")
+        last = _frame_arrays(sim.water_state())
+        folder.write_frame(sim.time, "water", last, suffix=f"_{status}")
+        if live is not None:
+            live.add(sim.time, "water", last)
     finally:
         bar.close()
+        video_info = live.close() if live is not None else None
         series.close()
         if probes is not None:
             flush_probes()
@@ -157,13 +178,17 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     summary = {
         "case": cfg.case.name, "status": status, "message": message,
         "counts": scene.counts, "steps": sim.steps, "simulated_time_s": sim.time,
+        # "run" is the stepping loop with its outputs; drawing the video is apart and in
+        # no rate (it is the renderer's cost, not the solver's).
         "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
-                        "total": compile_s + run_s},
+                        "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
         "particle_steps_per_s": n_water * steps_timed / run_s if run_s > 0 else None,
         "mean_dt_s": sim.time / sim.steps if sim.steps else None,
         "frames": folder.frame_count, "backend": run_info["backend"],
         "taichi_version": backend["taichi_version"], "metrics": {},
     }
+    if video_info is not None:
+        summary["video"] = video_info
     if kernel_profiler:
         from .core.backend import launched_kernels
         summary["kernels_launched"] = launched_kernels()

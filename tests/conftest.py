@@ -1,4 +1,6 @@
-"""Shared fixtures: Taichi on the CPU, and paths into the repository."""
+"""Shared fixtures: Taichi on the CPU, the command line, and paths into the repository."""
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -22,3 +24,12 @@ def taichi_cpu_f64():
     ti.init(arch=ti.cpu, default_fp=ti.f64, log_level=ti.WARN)
     yield ti
     ti.reset()
+
+
+@pytest.fixture
+def cli():
+    """Run ``python -m taichi_sph ARGS`` in the repository; returns the CompletedProcess."""
+    def run(*args, env=None):
+        return subprocess.run([sys.executable, "-m", "taichi_sph", *args], cwd=REPO, env=env,
+                              capture_output=True, text=True, timeout=300)
+    return run

@@ -307,6 +307,31 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
         _require(_inside(far, far, dom.min, dom.max), f"probes[{i}].extent", p.extent,
                  "a face whose far end, position + extent, is inside the domain", source)
     _check_validation(cfg, source)
+    _check_render(cfg, source)
+
+
+def _check_render(cfg: SceneConfig, source) -> None:
+    v = cfg.render
+    _require(16 <= v.width <= 8192, "render.width", v.width, "a width of 16 to 8192 px", source)
+    _require(v.height == 0 or 16 <= v.height <= 8192, "render.height", v.height,
+             "0 (follow the region's aspect) or a height of 16 to 8192 px", source)
+    _require(0 < v.fps <= 240, "render.fps", v.fps, "frames per second in (0, 240]", source)
+    _require(v.frame_interval >= 0, "render.frame_interval", v.frame_interval,
+             "a time interval ≥ 0 in s (0 takes run.output_interval)", source)
+    _require(v.range[1] >= v.range[0], "render.range", list(v.range),
+             "[low, high] with high ≥ low ([0, 0] for the default)", source)
+    if tuple(v.region_min) != tuple(v.region_max):
+        _require(_box_ok(v.region_min, v.region_max), "render.region_max", list(v.region_max),
+                 f"a corner above and right of render.region_min = {list(v.region_min)}", source)
+    _require(0 < v.particle_radius <= 5, "render.particle_radius", v.particle_radius,
+             "a radius in Δx, in (0, 5]", source)
+    _require(16 <= v.gif_width <= 4096, "render.gif_width", v.gif_width,
+             "a width of 16 to 4096 px", source)
+    phases = {b.phase for b in cfg.bodies}
+    if v.color_by in ("sqrt_j2", "plastic_strain"):
+        _require("soil" in phases, "render.color_by", v.color_by,
+                 "a field the scene has: sqrt_j2 and plastic_strain need soil bodies; this "
+                 "scene has " + ", ".join(sorted(phases)), source)
 
 
 def _check_validation(cfg: SceneConfig, source) -> None:

@@ -97,6 +97,14 @@ class Progress:
         self._last_shown_wall_s = self._wall_run_s
         self._show(self._status_line(final=False))
 
+    def message(self, text: str) -> None:
+        """Print a line of its own (the bar, on a terminal, is redrawn after it)."""
+        if self.enabled and self.is_tty and self._drawn_width:
+            self.stream.write("\r" + " " * self._drawn_width + "\r")
+            self._drawn_width = 0
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
     def close(self) -> None:
         """Print the final state with the elapsed time and end the line. Idempotent."""
         if not self.enabled or self._closed:

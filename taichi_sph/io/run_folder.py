@@ -7,7 +7,8 @@ Layout::
     RUN/summary.json     counts, steps, times, rates, status and error metrics (at end)
     RUN/series.csv       energy, front, max speed against time
     RUN/probes.csv       probe samples (cases with probes)
-    RUN/walls.vtp        the ghost particles (they never move)
+    RUN/walls.vtp, .npy  the ghost particles (they never move)
+    RUN/<case>_<colour>.mp4, .png, .gif   the video, its last picture (run --video, render)
     RUN/frames/frame_NNNNN.npz and .vtp, RUN/frames.pvd (open it in ParaView)
 
 CSV rows are flushed as they are written and frames are complete files, so a run
@@ -69,6 +70,7 @@ class RunFolder:
 
     def write_walls(self, x: np.ndarray) -> None:
         write_vtp(self.path / "walls.vtp", x)
+        np.save(self.path / "walls.npy", x)
 
     def write_frame(self, time: float, phase: str, state: dict[str, np.ndarray],
                     suffix: str = "") -> Path:

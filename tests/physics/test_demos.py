@@ -16,6 +16,17 @@ def _load(name):
 
 
 def test_dam_break_demo(tmp_path):
-    result = _load("dam_break").main(["--dx", "0.05", "--end", "0.1", "--out", str(tmp_path / "d")])
+    result = _load("dam_break").main(["--dx", "0.05", "--end", "0.1", "--backend", "headless",
+                                      "--out", str(tmp_path / "d")])
     assert result.summary["status"] == "completed"
     assert (tmp_path / "d" / "pressure_P1.png").stat().st_size > 10_000
+    assert result.summary["video"]["frames"] == 6                 # t = 0, 0.02, ..., 0.1
+    assert (tmp_path / "d" / "dam_break_phase.mp4").stat().st_size > 1000
+
+
+def test_build_scene_demo(tmp_path):
+    result = _load("build_scene").main(["--dx", "0.05", "--end", "0.1",
+                                        "--out", str(tmp_path / "b")])
+    s = result.summary
+    assert s["status"] == "completed" and s["counts"]["walls"] > 0
+    assert (tmp_path / "b" / "water_over_a_step_speed.mp4").stat().st_size > 1000

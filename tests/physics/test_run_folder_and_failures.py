@@ -16,14 +16,10 @@ TINY_DAM_BREAK = ["--set", "numerics.dx=0.05", "--set", "run.end_time=0.05",
                   "--set", "run.output_interval=0.025"]
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "taichi_sph", *args], capture_output=True,
-                          text=True, timeout=300)
 
-
-def test_run_writes_a_self_describing_folder(tmp_path):
+def test_run_writes_a_self_describing_folder(tmp_path, cli):
     out = tmp_path / "db"
-    proc = _cli("run", "configs/dam_break.toml", "--out", str(out), *TINY_DAM_BREAK)
+    proc = cli("run", "configs/dam_break.toml", "--out", str(out), *TINY_DAM_BREAK)
     assert proc.returncode == 0, proc.stderr
     assert "particle-steps/s" in proc.stdout
 
@@ -61,25 +57,25 @@ def test_run_writes_a_self_describing_folder(tmp_path):
     assert (out / "frames.pvd").is_file() and (out / "walls.vtp").is_file()
 
 
-def test_validate_writes_plots_and_metrics(tmp_path):
+def test_validate_writes_plots_and_metrics(tmp_path, cli):
     out = tmp_path / "db"
-    proc = _cli("validate", "configs/dam_break.toml", "--out", str(out), "--quiet",
+    proc = cli("validate", "configs/dam_break.toml", "--out", str(out), "--quiet",
                 *TINY_DAM_BREAK)
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert "P1" in metrics["probes"]
     for name in ("pressure_P1.png", "pressure_P2.png"):
         assert (out / name).stat().st_size > 10_000
-    again = _cli("validate", str(out))                  # an existing run folder, re-read
+    again = cli("validate", str(out))                  # an existing run folder, re-read
     assert again.returncode == 0, again.stderr
 
 
-def test_unstable_run_stops_with_step_time_particle_and_keeps_its_output(tmp_path):
+def test_unstable_run_stops_with_step_time_particle_and_keeps_its_output(tmp_path, cli):
     """A sound speed far below E9's (1 m/s against 34) lets the column fall faster than
     c_f0: the run must stop on the first step that breaks a check, say where, and keep
     everything it wrote."""
     out = tmp_path / "bad"
-    proc = _cli("run", "configs/dam_break.toml", "--out", str(out), "--quiet",
+    proc = cli("run", "configs/dam_break.toml", "--out", str(out), "--quiet",
                 "--set", "numerics.dx=0.05", "--set", "materials.water.sound_speed=1.0",
                 "--set", "run.end_time=2.0", "--set", "run.output_interval=0.05")
     assert proc.returncode == 3
@@ -93,8 +89,8 @@ def test_unstable_run_stops_with_step_time_particle_and_keeps_its_output(tmp_pat
     assert (out / "probes.csv").is_file()
 
 
-def test_bad_config_fails_before_taichi_starts(tmp_path):
-    proc = _cli("run", "configs/dam_break.toml", "--out", str(tmp_path / "x"),
+def test_bad_config_fails_before_taichi_starts(tmp_path, cli):
+    proc = cli("run", "configs/dam_break.toml", "--out", str(tmp_path / "x"),
                 "--set", "numerics.kernel=gaussian")
     assert proc.returncode == 2
     assert "numerics.kernel" in proc.stderr and "gaussian" in proc.stderr

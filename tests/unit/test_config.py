@@ -432,8 +432,20 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("numerics.wall_gradient", "'clamped'", "one of 'kernel', 'capped'"),
     ("numerics.wall_density_diffusion", "'yes'", "true or false"),
     ("numerics.wall_tension", "'hold'", "one of 'push_only', 'hold_off_face'"),
+    ("render.backend", "'opengl'", "one of 'auto', 'ggui', 'headless'"),
+    ("render.color_by", "'temperature'", "one of 'phase', 'pressure'"),
+    ("render.colormap", "'viridiss'", "did you mean 'viridis'"),
+    ("render.width", "8", "a width of 16 to 8192 px"),
+    ("render.height", "5", "0 (follow the region's aspect)"),
+    ("render.fps", "0", "frames per second in (0, 240]"),
+    ("render.frame_interval", "-0.1", "a time interval ≥ 0"),
+    ("render.range", "[2.0, 1.0]", "high ≥ low"),
+    ("render.region_max", "[-1.0, 0.5]", "a corner above and right of render.region_min"),
+    ("render.particle_radius", "0", "a radius in Δx, in (0, 5]"),
+    ("render.gif", "'yes'", "true or false"),
+    ("render.color_by", "'sqrt_j2'", "sqrt_j2 and plastic_strain need soil bodies"),
 ])
-def test_validation_and_wall_keys_are_checked(key, value, phrase):
+def test_validation_wall_and_render_keys_are_checked(key, value, phrase):
     with pytest.raises(ConfigError) as info:
         load_config(REPO / "configs" / "martin_moyce.toml", [f"{key}={value}"])
     assert info.value.key == key and phrase in str(info.value)

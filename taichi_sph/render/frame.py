@@ -1,0 +1,176 @@
+"""One picture of a snapshot: colours, the view, the back-end's discs, then the overlays.
+
+:class:`FrameRenderer` is what the video writer, ``taichi-sph render``, ``run --video`` and
+the sandbox all call. The overlays (interface lines, clock, colour bar or legend) are drawn
+with Pillow on the back-end's picture, so both back-ends give the same frame around the
+particles.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config.schema import RenderConfig, SceneConfig
+from ..validation.interfaces import interfaces as extract_interfaces
+from . import style
+from .overlay import Overlay
+from .raster import GGUIRaster, HeadlessRaster, ggui_status
+from .snapshot import Snapshot
+
+
+@dataclass(frozen=True)
+class View:
+    """World region [lo, hi] (m) onto a width × height picture, y up in the world."""
+    lo: tuple[float, float]
+    hi: tuple[float, float]
+    width: int
+    height: int
+
+    @property
+    def scale(self) -> float:        # px per m
+        return min(self.width / (self.hi[0] - self.lo[0]), self.height / (self.hi[1] - self.lo[1]))
+
+    def to_pixels(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = self.scale
+        # centre the region in the picture when the aspects differ
+        ox = 0.5 * (self.width - s * (self.hi[0] - self.lo[0]))
+        oy = 0.5 * (self.height - s * (self.hi[1] - self.lo[1]))
+        px = ox + (x[:, 0] - self.lo[0]) * s - 0.5
+        py = self.height - oy - (x[:, 1] - self.lo[1]) * s - 0.5
+        return px, py
+
+
+def _even(n: float) -> int:
+    return max(2 * int(round(n / 2.0)), 16)
+
+
+def make_view(opts: RenderConfig, points: np.ndarray, dx: float) -> View:
+    """The region of ``opts`` or, when unset, the bounding box of ``points`` with a margin of
+    2Δx; the height follows the aspect when 0."""
+    if tuple(opts.region_min) != tuple(opts.region_max):
+        lo, hi = tuple(opts.region_min), tuple(opts.region_max)
+    else:
+        lo = tuple(points.min(axis=0) - 2.0 * dx)
+        hi = tuple(points.max(axis=0) + 2.0 * dx)
+    width = _even(opts.width)
+    height = _even(opts.height if opts.height else width * (hi[1] - lo[1]) / (hi[0] - lo[0]))
+    return View(lo, hi, width, height)
+
+
+def default_range(cfg: SceneConfig) -> dict[str, tuple[float, float]]:
+    """Physical colour bar ranges (in the shown units) for a scene: ρgH of its tallest body
+    for pressures, sqrt(2gH) for speed."""
+    g = math.hypot(*cfg.numerics.gravity) or 9.81
+    tallest = max((b.max[1] - b.min[1] for b in cfg.bodies), default=1.0)
+    rho = cfg.materials.water.density if cfg.materials.water is not None else 1000.0
+    p_scale = rho * g * tallest * 1e-3              # kPa
+    return {"pressure": (0.0, p_scale), "vertical_stress": (-p_scale, 0.0),
+            "speed": (0.0, math.sqrt(2.0 * g * tallest)),
+            "sqrt_j2": (0.0, 0.5 * p_scale), "plastic_strain": (0.0, 1.0)}
+
+
+def choose_backend(name: str, width: int, height: int, capacity: int, log=print):
+    """The back-end ``name`` asks for; ``auto`` tries GGUI and falls back to headless,
+    saying which it used and why."""
+    if name == "headless":
+        return HeadlessRaster(width, height, style.BACKGROUND)
+    if name == "auto":
+        ok, reason = ggui_status()
+        if not ok:
+            log(f"renderer: GGUI unavailable ({reason}); using the headless rasteriser")
+            return HeadlessRaster(width, height, style.BACKGROUND)
+    _ensure_taichi()
+    raster = GGUIRaster(width, height, style.BACKGROUND, capacity)
+    log("renderer: GGUI off-screen")
+    return raster
+
+
+def _ensure_taichi() -> None:
+    import taichi as ti
+    from taichi.lang import impl
+    if impl.get_runtime().prog is None:      # a render of saved frames: no run has started it
+        ti.init(arch=ti.cpu, log_level=ti.ERROR)
+
+
+class FrameRenderer:
+    """Draws snapshots of one scene: same view, colours and walls for every frame."""
+
+    def __init__(self, cfg: SceneConfig, walls: np.ndarray, first: Snapshot, *, log=print,
+                 backend: str | None = None):
+        """``first`` fixes the view (with the walls); ``backend`` overrides render.backend."""
+        self.cfg, self.opts = cfg, cfg.render
+        self.dx = cfg.numerics.dx
+        self.walls = walls if self.opts.walls else np.zeros((0, 2))
+        # What the picture frames: the walls and the bodies, or the domain if there are no
+        # walls to hold the water in view.
+        points = (np.concatenate([walls, first.x]) if walls.size
+                  else np.array([cfg.domain.min, cfg.domain.max], dtype=float))
+        self.view = make_view(self.opts, points, self.dx)
+        self.radius_px = max(self.opts.particle_radius * self.dx * self.view.scale, 0.5)
+        capacity = self.walls.shape[0] + first.count
+        self.raster = choose_backend(backend or self.opts.backend, self.view.width,
+                                     self.view.height, capacity, log)
+        self.backend = self.raster.name
+        self.field = None if self.opts.color_by == "phase" else style.FIELDS[self.opts.color_by]
+        lo, hi = self.opts.range
+        self.range = (lo, hi) if hi > lo else default_range(cfg).get(self.opts.color_by, (0, 1))
+        self.lut = style.colour_lut(self.opts.colormap) if self.field else None
+        self.wall_px = self.view.to_pixels(self.walls) if self.walls.size else None
+        self.height_T = cfg.validation.reference_height
+        self.g = math.hypot(*cfg.numerics.gravity)
+        self.overlay = Overlay(self.view.width, self.view.height)
+
+    def colours(self, snap: Snapshot) -> np.ndarray:
+        base = style.phase_colours(snap)
+        if self.field is None:
+            return base
+        values = self.field.values(snap) * self.field.unit_scale
+        return style.field_colours(values, self.lut, *self.range, base)
+
+    def render(self, snap: Snapshot) -> np.ndarray:
+        """(H, W, 3) uint8 picture of ``snap``."""
+        px, py = self.view.to_pixels(snap.x)
+        rgb = self.colours(snap)
+        if self.wall_px is not None:
+            px = np.concatenate([self.wall_px[0], px])
+            py = np.concatenate([self.wall_px[1], py])
+            wall_rgb = np.broadcast_to(np.asarray(style.PALETTE["wall"], np.float32),
+                                       (self.walls.shape[0], 3))
+            rgb = np.concatenate([wall_rgb, rgb])
+        image = self.raster.draw(px, py, rgb, self.radius_px)
+        lines = self.interface_lines(snap) if self.opts.interfaces else []
+        clock = self.clock_text(snap.time) if self.opts.clock else None
+        if self.field is not None:
+            bar = (self.field.label, self.range, self.lut)
+            return self.overlay.draw(image, lines, clock, colour_bar=bar)
+        return self.overlay.draw(image, lines, clock, legend=style.legend_entries(snap))
+
+    def interface_lines(self, snap: Snapshot) -> list[tuple[np.ndarray, tuple]]:
+        """Pixel polylines of z1, z2, z3 (each split where a bin is empty)."""
+        lo, hi = self.view.lo, self.view.hi
+        found = extract_interfaces(snap.x, snap.phase, snap.arrays.get("erodible"), self.dx,
+                                   (lo[0], hi[0]))
+        out = []
+        for key in ("z1", "z2", "z3"):
+            z = found[key]
+            if not np.isfinite(z).any():
+                continue
+            pts = np.stack([found["x"], z], axis=1)
+            px, py = self.view.to_pixels(np.nan_to_num(pts))
+            ok = np.isfinite(z)
+            for run in np.split(np.arange(z.size), np.flatnonzero(np.diff(ok.astype(int))) + 1):
+                if ok[run[0]] and run.size >= 2:
+                    out.append((np.stack([px[run], py[run]], axis=1),
+                                style.INTERFACE_COLOURS[key]))
+        return out
+
+    def clock_text(self, t: float) -> str:
+        text = f"t = {t:.3f} s"
+        if self.height_T > 0 and self.g > 0:     # T = t sqrt(g/H), the dam break's own time
+            text += f",  T = {t * math.sqrt(self.g / self.height_T):.2f}"
+        return text
+
+    def close(self) -> None:
+        self.raster.close()

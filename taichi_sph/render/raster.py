@@ -1,0 +1,142 @@
+"""The two back-ends that draw particles as discs into an RGB picture, behind one interface.
+
+- :class:`HeadlessRaster`: NumPy only. A disc is a stencil of pixel offsets; each offset is
+  one vectorised scatter of every particle's colour (a loop over the ~(2r+1)² offsets, never
+  over particles), so 100k particles cost a few milliseconds. No Vulkan, no Taichi.
+- :class:`GGUIRaster`: Taichi's GGUI canvas in a window that is never shown
+  (``ti.ui.Window(show_window=False)``), read back with ``get_image_buffer_as_numpy``. It needs
+  Vulkan (Mesa's lavapipe on a CPU machine) and an initialised Taichi.
+
+Both take pixel coordinates (x right, y down, pixel centres at integers), an (N, 3) float
+colour array in [0, 1] and a radius in pixels, and return an (H, W, 3) uint8 image. The
+painter's order is the array order: later particles cover earlier ones.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from functools import lru_cache
+
+import numpy as np
+
+
+def disc_offsets(radius_px: float) -> np.ndarray:
+    """Integer (dx, dy) offsets of the pixels whose centres lie within ``radius_px`` + 0.5."""
+    r = max(float(radius_px), 0.0)
+    reach = int(np.ceil(r))
+    d = np.arange(-reach, reach + 1)
+    ox, oy = np.meshgrid(d, d)
+    inside = ox ** 2 + oy ** 2 <= (r + 0.5) ** 2
+    return np.stack([ox[inside], oy[inside]], axis=1)
+
+
+def _pack(rgb_u8: np.ndarray) -> np.ndarray:
+    """(N, 3) uint8 colours as (N,) uint32 words with the bytes R, G, B, 255 in memory order."""
+    rgba = np.empty((rgb_u8.shape[0], 4), dtype=np.uint8)
+    rgba[:, :3] = rgb_u8
+    rgba[:, 3] = 255
+    return rgba.view(np.uint32).ravel()
+
+
+class HeadlessRaster:
+    name = "headless"
+
+    def __init__(self, width: int, height: int, background):
+        self.width, self.height = width, height
+        self.background = (np.asarray(background) * 255).round().astype(np.uint8)
+
+    def draw(self, px: np.ndarray, py: np.ndarray, rgb: np.ndarray, radius_px: float) -> np.ndarray:
+        w, h = self.width, self.height
+        # One uint32 per pixel (RGBA bytes): a scatter moves one word, not three bytes.
+        image = np.empty(h * w, dtype=np.uint32)
+        image[:] = _pack(self.background[None])[0]
+        colours = _pack((np.clip(rgb, 0.0, 1.0) * 255).round().astype(np.uint8))
+        xi = np.rint(px).astype(np.int32)
+        yi = np.rint(py).astype(np.int32)
+        reach = int(np.ceil(radius_px)) + 1
+        near = (xi >= -reach) & (xi < w + reach) & (yi >= -reach) & (yi < h + reach)
+        xi, yi, colours = xi[near], yi[near], colours[near]
+        inner = (xi >= reach) & (xi < w - reach) & (yi >= reach) & (yi < h - reach)
+        flat_inner = yi[inner] * w + xi[inner]        # discs wholly inside: no clipping
+        col_inner = colours[inner]
+        edge = ~inner
+        xe, ye, col_edge = xi[edge], yi[edge], colours[edge]
+        for ox, oy in disc_offsets(radius_px):
+            image[flat_inner + (oy * w + ox)] = col_inner
+            if xe.size:
+                xs, ys = xe + ox, ye + oy
+                ok = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
+                image[ys[ok] * w + xs[ok]] = col_edge[ok]
+        return image.view(np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+
+    def close(self) -> None:
+        pass
+
+
+class GGUIRaster:
+    name = "ggui"
+
+    def __init__(self, width: int, height: int, background, capacity: int):
+        import taichi as ti
+        self.ti = ti
+        self.width, self.height = width, height
+        self.background = tuple(float(c) for c in background)
+        self.window = ti.ui.Window("taichi-sph", (width, height), show_window=False, vsync=False)
+        self.canvas = self.window.get_canvas()
+        self.capacity = 0
+        self._allocate(max(int(capacity), 1))
+
+    def _allocate(self, capacity: int) -> None:
+        ti = self.ti
+        self.capacity = capacity
+        self.centres = ti.Vector.field(2, ti.f32, shape=capacity)
+        self.colours = ti.Vector.field(3, ti.f32, shape=capacity)
+
+    def draw(self, px: np.ndarray, py: np.ndarray, rgb: np.ndarray, radius_px: float) -> np.ndarray:
+        n = px.shape[0]
+        if n > self.capacity:
+            self._allocate(int(n * 1.25) + 1)
+        centres = np.full((self.capacity, 2), -10.0, dtype=np.float32)   # unused: off canvas
+        # GGUI's canvas runs from (0, 0) at the bottom-left to (1, 1) at the top-right.
+        centres[:n, 0] = (px + 0.5) / self.width
+        centres[:n, 1] = 1.0 - (py + 0.5) / self.height
+        colours = np.zeros((self.capacity, 3), dtype=np.float32)
+        colours[:n] = rgb
+        self.centres.from_numpy(centres)
+        self.colours.from_numpy(colours)
+        self.canvas.set_background_color(self.background)
+        # The canvas's radius is a fraction of the picture's height.
+        self.canvas.circles(self.centres, radius=max(radius_px, 0.5) / self.height,
+                            per_vertex_color=self.colours)
+        buffer = self.window.get_image_buffer_as_numpy()     # (W, H, 4), y up, floats in [0, 1]
+        image = np.transpose(buffer[:, ::-1, :3], (1, 0, 2))
+        if image.dtype != np.uint8:
+            image = (np.clip(image, 0.0, 1.0) * 255).round().astype(np.uint8)
+        return np.ascontiguousarray(image)
+
+    def close(self) -> None:
+        try:
+            self.window.destroy()
+        except Exception:      # noqa: BLE001 - a window that is gone is closed
+            pass
+
+
+_PROBE = ("import taichi as ti; ti.init(arch=ti.cpu, log_level=ti.ERROR); "
+          "w = ti.ui.Window('probe', (32, 32), show_window=False, vsync=False); "
+          "w.get_canvas().set_background_color((1.0, 1.0, 1.0)); "
+          "print(float(w.get_image_buffer_as_numpy()[..., :3].mean()))")
+
+
+@lru_cache(maxsize=1)
+def ggui_status() -> tuple[bool, str]:
+    """Whether GGUI renders off-screen here, tried in a child process (a missing Vulkan driver
+    can abort the process that tries): ``(ok, reason)``."""
+    try:
+        out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
+                             timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        return False, f"the GGUI probe did not finish ({err})"
+    if out.returncode != 0:
+        lines = [ln for ln in (out.stderr or out.stdout).strip().splitlines() if ln.strip()]
+        return False, (lines[-1] if lines else f"exit code {out.returncode}")
+    return True, "GGUI off-screen works"

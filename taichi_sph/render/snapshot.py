@@ -1,0 +1,64 @@
+"""What a picture is drawn from: one instant of the particles, from a frame file or a live run.
+
+A frame's ``phase`` is either one name for every particle (``"water"``, what water-only runs
+write) or an integer code per particle (0 water, 1 sediment; see
+:mod:`taichi_sph.validation.interfaces`). Sediment particles may carry ``erodible`` (bool),
+and the soil fields ``sigma`` (N×2×2, tension positive), ``sqrt_j2`` and ``plastic_strain``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..validation.interfaces import SOIL, WATER
+
+PHASE_CODES = {"water": WATER, "soil": SOIL, "sediment": SOIL}
+
+
+@dataclass
+class Snapshot:
+    time: float
+    x: np.ndarray                      # (N, 2) m
+    phase: np.ndarray                  # (N,) int codes
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)   # v, p, rho, sigma, ...
+
+    @property
+    def count(self) -> int:
+        return int(self.x.shape[0])
+
+    @classmethod
+    def from_arrays(cls, time: float, phase, arrays: dict) -> "Snapshot":
+        x = np.asarray(arrays["x"], dtype=float)
+        if isinstance(phase, str) or np.ndim(phase) == 0:
+            name = str(phase)
+            if name not in PHASE_CODES:
+                raise ValueError(f"frame phase {name!r}: expected one of {sorted(PHASE_CODES)}")
+            codes = np.full(x.shape[0], PHASE_CODES[name], dtype=np.int8)
+        else:
+            codes = np.asarray(phase, dtype=np.int8)
+        rest = {k: np.asarray(v) for k, v in arrays.items() if k != "x"}
+        return cls(float(time), x, codes, rest)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Snapshot":
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+        time, phase = float(data.pop("time")), data.pop("phase")
+        return cls.from_arrays(time, phase[()] if phase.ndim == 0 else phase, data)
+
+
+def frame_files(run_dir: str | Path) -> list[Path]:
+    """The run's frames in time order (the last state of a failed run included)."""
+    files = sorted(Path(run_dir, "frames").glob("frame_*.npz"))
+    if not files:
+        raise FileNotFoundError(f"{Path(run_dir) / 'frames'} holds no frame_*.npz: was the run "
+                                "made with run.output_interval = 0?")
+    return files
+
+
+def load_walls(run_dir: str | Path) -> np.ndarray:
+    """Ghost particle positions of a run folder ((0, 2) if it has none)."""
+    path = Path(run_dir, "walls.npy")
+    return np.load(path) if path.exists() else np.zeros((0, 2))

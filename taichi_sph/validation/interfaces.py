@@ -1,0 +1,65 @@
+"""Interfaces read off the particles as heights z(x): the free surface z1, the water–sediment
+interface z2 and the erodible–immobile interface z3 of the paper's figure 10.
+
+Method (a column-wise scan): the x range is cut into bins of width ``bin_width`` (Δx by
+default). In each bin the particles of the chosen set are sorted by height and climbed from
+the lowest one while no vertical gap between consecutive particles exceeds ``max_gap``
+(2Δx by default); the interface is the last particle reached plus half a spacing (a
+particle's centre sits Δx/2 below the surface it bounds). Droplets and spray detached above
+the body therefore do not count, and a bin the set does not reach is NaN.
+
+- z1, the free surface: the top of water and sediment together (water standing on a bed,
+  or the bed itself where it is dry);
+- z2, the water–sediment interface: the top of the sediment;
+- z3, the erodible–immobile interface: the top of the immobile sediment.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+WATER, SOIL = 0, 1          # phase codes of a frame's particles
+
+
+def column_tops(x: np.ndarray, mask: np.ndarray, edges: np.ndarray, dx: float,
+                max_gap: float | None = None) -> np.ndarray:
+    """Height of the body ``mask`` selects in each bin ``edges[k] <= x < edges[k+1]``: the top
+    of the gap-free stack climbed from the lowest particle of the bin, plus Δx/2; NaN where
+    the bin holds none."""
+    x = np.asarray(x, dtype=float)
+    edges = np.asarray(edges, dtype=float)
+    gap = 2.0 * dx if max_gap is None else max_gap
+    tops = np.full(edges.size - 1, np.nan)
+    pts = x[np.asarray(mask, dtype=bool)]
+    if pts.size == 0:
+        return tops
+    k = np.searchsorted(edges, pts[:, 0], side="right") - 1
+    inside = (k >= 0) & (k < tops.size)
+    k, y = k[inside], pts[inside, 1]
+    order = np.lexsort((y, k))                 # by bin, then by height
+    k, y = k[order], y[order]
+    starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    ends = np.r_[starts[1:], k.size]
+    for s, e in zip(starts, ends):             # a loop over bins, not particles
+        column = y[s:e]
+        breaks = np.flatnonzero(np.diff(column) > gap)
+        top = column[breaks[0]] if breaks.size else column[-1]
+        tops[k[s]] = top + 0.5 * dx
+    return tops
+
+
+def interfaces(x: np.ndarray, phase: np.ndarray, erodible: np.ndarray | None, dx: float,
+               x_range: tuple[float, float], bin_width: float | None = None,
+               max_gap: float | None = None) -> dict[str, np.ndarray]:
+    """The three interfaces on bins of ``bin_width`` (Δx) over ``x_range``: a dict of
+    ``x`` (bin centres), ``z1``, ``z2``, ``z3`` (NaN where a bin has no such body; z2 and z3
+    are all NaN in a scene without sediment)."""
+    width = dx if bin_width is None else bin_width
+    n_bins = max(int(np.ceil((x_range[1] - x_range[0]) / width - 1e-9)), 1)
+    edges = x_range[0] + width * np.arange(n_bins + 1)
+    phase = np.asarray(phase)
+    soil = phase == SOIL
+    immobile = soil if erodible is None else soil & ~np.asarray(erodible, dtype=bool)
+    return {"x": 0.5 * (edges[1:] + edges[:-1]),
+            "z1": column_tops(x, np.ones(phase.shape, bool), edges, dx, max_gap),
+            "z2": column_tops(x, soil, edges, dx, max_gap),
+            "z3": column_tops(x, immobile, edges, dx, max_gap)}

@@ -1,0 +1,89 @@
+"""The live sandbox (run --gui) on a virtual display: its controls do what they say, its
+constants change the running solver, and its window shows the scene."""
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.physics
+ROOT = Path(__file__).resolve().parents[2]
+
+DRIVE = """
+import numpy as np
+from taichi_sph.config import load_config
+from taichi_sph.render.sandbox import Sandbox
+
+cfg = load_config('configs/dam_break.toml', ['numerics.dx=0.05', 'render.width=480'])
+box = Sandbox(cfg)
+x0 = box.sim.water_state()['x']
+for _ in range(3):
+    box.frame(wall_dt=0.04); box.show()
+assert box.sim.time > 0.02, box.sim.time          # 3 frames of 0.04 s at time scale 0.25
+box.set_constant('delta', 0.3)
+assert abs(box.sim.params[None].delta - 0.3) < 1e-6
+box.set_constant('alpha', 9.0)                    # clamped to the slider's range
+assert abs(box.sim.params[None].alpha - 0.5) < 1e-6
+box.toggle_pause()
+t, steps = box.sim.time, box.sim.steps
+for _ in range(3):
+    box.frame(wall_dt=0.04); box.show()
+assert box.sim.time == t                          # paused: no time passes
+box.step_once()
+assert box.sim.steps == steps + 1 and box.sim.time > t
+box.reset()
+assert box.sim.time == 0.0 and box.sim.steps == 0
+assert np.allclose(box.sim.water_state()['x'], x0)
+assert abs(box.sim.params[None].delta - 0.3) < 1e-6   # constants survive a reset
+box.toggle_pause()
+box.frame(wall_dt=0.04)
+box.screenshot(SHOT)
+box.show()
+print('driven')
+"""
+
+
+def _xvfb():
+    path = shutil.which("xvfb-run")
+    assert path, "xvfb-run is needed for the sandbox test (scripts/setup.sh installs xvfb)"
+    return path
+
+
+def test_sandbox_controls_and_screenshot_on_a_virtual_display(tmp_path):
+    shot = tmp_path / "sandbox.png"
+    script = tmp_path / "drive.py"
+    script.write_text(f"SHOT = {str(shot)!r}\n" + DRIVE)
+    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
+                           str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "driven" in proc.stdout
+    from PIL import Image
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    water = np.array([0.17, 0.43, 0.84]) * 255
+    is_water = np.all(np.abs(image - water) <= 30, axis=2)
+    assert is_water.mean() > 0.01                    # the column is on the screen
+    assert np.all(image == 255, axis=2).mean() > 0.2  # and the background around it
+    assert image.std() > 10                            # not one flat colour
+
+
+def test_gui_command_runs_frames_and_saves_a_screenshot(tmp_path):
+    shot = tmp_path / "gui.png"
+    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable, "-m",
+                           "taichi_sph", "run", "configs/dam_break.toml", "--gui",
+                           "--gui-frames", "5", "--screenshot", str(shot),
+                           "--set", "numerics.dx=0.05", "--width", "480"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert shot.stat().st_size > 1000
+
+
+def test_gui_without_a_display_says_so():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run([sys.executable, "-m", "taichi_sph", "run", "configs/dam_break.toml",
+                           "--gui", "--set", "numerics.dx=0.05"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "needs a display" in proc.stdout + proc.stderr

@@ -1,0 +1,65 @@
+"""Interface extraction (column scan) on particle sets whose answer is known."""
+import numpy as np
+import pytest
+
+from taichi_sph.scene.lattice import fill_box
+from taichi_sph.validation.interfaces import SOIL, WATER, column_tops, interfaces
+
+DX = 0.01
+
+
+def block(lo, hi):
+    return fill_box(lo, hi, DX)[0]
+
+
+def test_a_block_reads_its_own_height_in_every_bin():
+    x = block((0.0, 0.0), (0.4, 0.13))
+    edges = np.arange(0.0, 0.4 + 1e-9, 0.05)
+    tops = column_tops(x, np.ones(len(x), bool), edges, DX)
+    assert tops == pytest.approx(np.full(tops.size, 0.13), abs=1e-9)
+
+
+def test_detached_droplets_do_not_count_and_empty_bins_are_nan():
+    x = np.concatenate([block((0.0, 0.0), (0.2, 0.1)),
+                        np.array([[0.05, 0.3], [0.15, 0.5]])])      # spray well above
+    edges = np.array([0.0, 0.1, 0.2, 0.3])
+    tops = column_tops(x, np.ones(len(x), bool), edges, DX)
+    assert tops[:2] == pytest.approx([0.1, 0.1], abs=1e-9)
+    assert np.isnan(tops[2])
+
+
+def test_a_sloping_surface_is_followed_bin_by_bin():
+    # Columns of particles of heights rising with x: the tops rise the same way.
+    cols = []
+    for k in range(10):
+        n = 3 + k
+        xs = (k + 0.5) * DX
+        cols += [(xs, (j + 0.5) * DX) for j in range(n)]
+    x = np.array(cols)
+    edges = np.arange(11) * DX
+    tops = column_tops(x, np.ones(len(x), bool), edges, DX)
+    assert tops == pytest.approx((3 + np.arange(10)) * DX, abs=1e-9)
+
+
+def test_three_interfaces_of_water_on_a_bed_with_an_eroded_layer():
+    soil_low = block((0.0, 0.0), (0.6, 0.08))                 # immobile
+    soil_top = block((0.0, 0.08), (0.3, 0.12))                # erodible, left half only
+    water = block((0.0, 0.12), (0.3, 0.30))
+    water_right = block((0.3, 0.08), (0.6, 0.2))
+    x = np.concatenate([soil_low, soil_top, water, water_right])
+    phase = np.concatenate([np.full(len(soil_low) + len(soil_top), SOIL),
+                            np.full(len(water) + len(water_right), WATER)])
+    erodible = np.concatenate([np.zeros(len(soil_low), bool), np.ones(len(soil_top), bool),
+                               np.zeros(len(water) + len(water_right), bool)])
+    f = interfaces(x, phase, erodible, DX, (0.0, 0.6), bin_width=0.1)
+    assert f["x"] == pytest.approx(np.arange(6) * 0.1 + 0.05)
+    assert f["z1"] == pytest.approx([0.30] * 3 + [0.20] * 3, abs=1e-9)
+    assert f["z2"] == pytest.approx([0.12] * 3 + [0.08] * 3, abs=1e-9)
+    assert f["z3"] == pytest.approx([0.08] * 6, abs=1e-9)
+
+
+def test_a_water_only_scene_has_no_sediment_interfaces():
+    x = block((0.0, 0.0), (0.2, 0.1))
+    f = interfaces(x, np.full(len(x), WATER), None, DX, (0.0, 0.2))
+    assert np.all(np.isnan(f["z2"])) and np.all(np.isnan(f["z3"]))
+    assert f["z1"] == pytest.approx(np.full(20, 0.1), abs=1e-9)

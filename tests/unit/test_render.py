@@ -1,0 +1,124 @@
+"""The renderer: each back-end draws the phases where the particles are, fields through the
+colour map, overlays and videos."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from render_scene import render, scene
+from taichi_sph.render import VideoWriter, style
+from taichi_sph.render.frame import View
+from taichi_sph.render.raster import HeadlessRaster, disc_offsets, ggui_status
+
+HERE = Path(__file__).resolve().parent
+
+
+def _colour_at(image, view: View, x):
+    px, py = view.to_pixels(x)
+    return image[np.rint(py).astype(int), np.rint(px).astype(int)].astype(float)
+
+
+def _assert_phases_where_particles_are(image, view, parts, walls, tol):
+    """Every particle's centre pixel carries its phase's colour (within tol of 255), and the
+    picture is not blank: each colour covers most of its block's area."""
+    assert image.dtype == np.uint8 and image.shape == (200, 400, 3)
+    for name, x in list(parts.items()) + [("wall", walls)]:
+        want = np.asarray(style.PALETTE[name]) * 255
+        got = _colour_at(image, view, x)
+        close = np.all(np.abs(got - want) <= tol, axis=1)
+        assert close.mean() > 0.97, f"{name}: {close.mean():.2%} of its particles show its colour"
+    background = np.all(image == 255, axis=2)
+    assert 0.3 < background.mean() < 0.9
+    empty = _colour_at(image, view, np.array([[0.45, 0.42], [0.7, 0.35]]))
+    assert np.all(empty == 255)
+
+
+def test_headless_draws_each_phase_where_its_particles_are():
+    image, renderer, parts, walls = render("headless")
+    assert renderer.backend == "headless"
+    _assert_phases_where_particles_are(image, renderer.view, parts, walls, tol=1)
+
+
+def test_ggui_off_screen_draws_each_phase_where_its_particles_are(tmp_path):
+    ok, reason = ggui_status()
+    assert ok, f"GGUI off-screen must work here (scripts/setup.sh installs lavapipe): {reason}"
+    out = tmp_path / "ggui.npy"
+    run = subprocess.run([sys.executable, str(HERE / "render_scene.py"), "ggui", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip().splitlines()[-1] == "ggui"
+    image = np.load(out)
+    _, renderer, parts, walls = render("headless")        # the same view, for the positions
+    _assert_phases_where_particles_are(image, renderer.view, parts, walls, tol=40)
+
+
+def test_a_field_colours_through_the_map_and_leaves_undefined_particles_in_phase_colour():
+    image, renderer, parts, walls = render("headless", "sqrt_j2", range="[0.0, 1.0]")
+    lut = style.colour_lut("viridis")
+    soil = np.concatenate([parts["immobile sediment"], parts["erodible sediment"]])
+    want_soil = lut[int(round(0.5 * 255))] * 255             # 500 Pa = 0.5 kPa of [0, 1]
+    assert np.all(np.abs(_colour_at(image, renderer.view, soil) - want_soil) <= 1)
+    lighter = (np.asarray(style.PALETTE["water"]) + 1.0) / 2 * 255   # water has no sqrt(J2)
+    assert np.all(np.abs(_colour_at(image, renderer.view, parts["water"]) - lighter) <= 1)
+
+
+def test_pressure_runs_along_the_colour_bar():
+    snap, _, parts = scene()
+    image, renderer, parts, _ = render("headless", "pressure", range="[0.0, 4.0]")
+    water = parts["water"]
+    got = _colour_at(image, renderer.view, water[[0, -1]])
+    lut = style.colour_lut("viridis") * 255
+    assert got[0] == pytest.approx(lut[0], abs=1)              # p = 0
+    assert got[1] == pytest.approx(lut[-1], abs=1)             # p = 4 kPa, the top of the bar
+
+
+def test_overlays_draw_the_clock_legend_and_interfaces():
+    plain, *_ = render("headless")
+    marked, renderer, *_ = render("headless", clock="true", interfaces="true")
+    top_left = (slice(0, 20), slice(0, 150))
+    assert np.any(plain[top_left] != marked[top_left])          # the clock's text
+    z1 = style.INTERFACE_COLOURS["z1"]
+    line = np.all(np.abs(marked.astype(float) - np.asarray(z1) * 255) <= 2, axis=2)
+    assert line.sum() > 100                                    # the free surface is drawn
+    legend_area = plain[0:60, 250:400]
+    for name in ("water", "immobile sediment", "erodible sediment"):
+        want = np.asarray(style.PALETTE[name]) * 255
+        assert np.any(np.all(np.abs(legend_area - want) <= 1, axis=2)), name
+
+
+def test_disc_stencils_and_clipping_at_the_edges():
+    assert len(disc_offsets(0.3)) == 1
+    assert len(disc_offsets(1.0)) == 9
+    raster = HeadlessRaster(10, 6, (1.0, 1.0, 1.0))
+    image = raster.draw(np.array([-1.0, 9.0, 4.0]), np.array([0.0, 5.0, 2.0]),
+                        np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]), 1.0)
+    assert tuple(image[0, 0]) == (255, 0, 0)                  # a disc half off the picture
+    assert tuple(image[5, 9]) == (0, 255, 0)
+    assert tuple(image[2, 4]) == (0, 0, 255)
+
+
+def test_video_writer_writes_every_frame_into_mp4_and_gif(tmp_path):
+    import imageio.v2 as imageio
+    frames = [np.full((64, 96, 3), 20 * k, dtype=np.uint8) for k in range(12)]
+    writer = VideoWriter(tmp_path / "v.mp4", 12, gif_path=tmp_path / "v.gif", gif_width=48)
+    for f in frames:
+        writer.append(f)
+    writer.close()
+    reader = imageio.get_reader(tmp_path / "v.mp4")
+    read = [im for im in reader]
+    reader.close()
+    assert len(read) == 12 and read[0].shape == (64, 96, 3)
+    assert abs(float(read[5].mean()) - 100.0) < 3
+    gif = imageio.mimread(tmp_path / "v.gif")
+    assert len(gif) == 12 and gif[0].shape[1] == 48
+
+
+def test_auto_falls_back_to_headless_and_says_why(monkeypatch):
+    from taichi_sph.render import frame
+    monkeypatch.setattr(frame, "ggui_status", lambda: (False, "no Vulkan driver"))
+    said = []
+    raster = frame.choose_backend("auto", 64, 32, 10, log=said.append)
+    assert raster.name == "headless"
+    assert said and "GGUI unavailable (no Vulkan driver)" in said[0] and "headless" in said[0]
