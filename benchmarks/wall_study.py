@@ -29,7 +29,7 @@ from taichi_sph.validation import metrics  # noqa: E402
 from taichi_sph.validation.cases import evaluate_run  # noqa: E402
 
 VARIANTS = {
-    "default (α 0.1, β 1, wall AV)": [],
+    "default (α 0.1, β 1, wall AV, holds tension off its face)": [],
     "β = 0": ["materials.water.artificial_beta=0.0"],
     "α = 0.02, β = 0": ["materials.water.artificial_alpha=0.02",
                          "materials.water.artificial_beta=0.0"],
@@ -44,7 +44,7 @@ VARIANTS = {
     "geometric wall normal, capped gradient": ["numerics.wall_normal=geometric",
                                                "numerics.wall_gradient=capped"],
     "δ-SPH term with ghosts": ["numerics.wall_density_diffusion=true"],
-    "wall holds tension off its face": ["numerics.wall_tension=hold_off_face"],
+    "walls push only": ["numerics.wall_tension=push_only"],
     "capped gradient, α = 0.02, β = 0": ["numerics.wall_gradient=capped",
                                          "materials.water.artificial_alpha=0.02",
                                          "materials.water.artificial_beta=0.0"],
@@ -54,10 +54,13 @@ VARIANTS = {
 # The sliding slab (configs/checks/sliding_slab.toml) under the wall normals: does the
 # free-slip wall brake or lift a thin fast sheet of water?
 SLAB_VARIANTS = {
-    "kernel-gradient normal (default)": [],
+    "kernel-gradient normal (default: holds tension off its face)": [],
     "geometric normal": ["numerics.wall_normal=geometric"],
     "kernel-gradient normal, no wall AV": ["numerics.wall_artificial_viscosity=false"],
     "capped wall gradient": ["numerics.wall_gradient=capped"],
+    "walls push only": ["numerics.wall_tension=push_only"],
+    "walls push only, no wall AV": ["numerics.wall_tension=push_only",
+                                    "numerics.wall_artificial_viscosity=false"],
 }
 
 TABLE_BEGIN, TABLE_END = "<!-- table:begin -->", "<!-- table:end -->"
@@ -122,7 +125,13 @@ def slab_rows() -> dict[str, str]:
     for k, (label, extra) in enumerate(SLAB_VARIANTS.items()):
         cfg = load_config(ROOT / "configs" / "checks" / "sliding_slab.toml", extra)
         out = ROOT / "benchmarks" / "out" / "wall_study" / f"slab_{k}"
-        run_case(cfg, out, progress=False)
+        try:
+            run_case(cfg, out, progress=False)
+        except InstabilityError as err:
+            rows[label] = (f"| {label} | unstable at t = {err.time:.3f} s: a particle through "
+                           "the floor | – | – | – |")
+            print(rows[label], flush=True)
+            continue
         frames = sorted((out / "frames").glob("frame_*.npz"))
         states = []
         for f in (frames[0], frames[-1]):

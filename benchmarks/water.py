@@ -8,7 +8,8 @@ git), and tables wall time, particle-steps per second and the error against the 
 - the Martin & Moyce (1952) column at a/Δx = 20, 40: front RMSE;
 - the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
 - the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost, and at
-  H/Δx = 40, 80 with ghosts sampling the water at their mirror points.
+  H/Δx = 20, 40, 80 with ghosts sampling the water at their mirror points, with the capped
+  wall gradient and with walls that only push.
 
     python benchmarks/water.py            # everything (about 18 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
@@ -32,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.driver import run_case  # noqa: E402
+from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
 from taichi_sph.validation.reference import load_series  # noqa: E402
 
@@ -55,7 +57,7 @@ def cases(quick: bool):
         yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
                [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
                 "numerics.laminar_viscosity=newtonian_stress"])
-        for n in (40, 80):
+        for n in (20, 40, 80):
             yield (f"dam_break H/dx={n}, mirror_point ghosts", "configs/dam_break.toml",
                    [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
                     "numerics.ghost_sampling=mirror_point"])
@@ -64,9 +66,9 @@ def cases(quick: bool):
                    [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
                     "numerics.wall_gradient=capped"])
         for n in (20, 40, 80):
-            yield (f"dam_break H/dx={n}, wall holds tension off its face", "configs/dam_break.toml",
+            yield (f"dam_break H/dx={n}, walls push only", "configs/dam_break.toml",
                    [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
-                    "numerics.wall_tension=hold_off_face"])
+                    "numerics.wall_tension=push_only"])
 
 
 # Marrone et al. (2011)'s own δ-SPH records (a published simulation, stored with the
@@ -92,7 +94,8 @@ def _judged(relative: str, x: str, y: str, probe: str, filter_T: float) -> dict:
     keep = np.concatenate([[True], np.diff(T) > 0])
     T, P = T[keep], P[keep]
     ref_T, ref_P = load_series(EXPERIMENT[probe])
-    return metrics.compare_pressure(T, metrics.running_mean(T, P, filter_T), ref_T, ref_P)
+    return metrics.compare_pressure(T, metrics.running_mean(T, P, filter_T), ref_T, ref_P,
+                                    sim_P_unfiltered=P)
 
 
 def peer_rows(filter_T: float = 0.1) -> list[dict]:
@@ -112,15 +115,19 @@ def run_one(label, config, overrides):
     cfg = load_config(ROOT / config, overrides)
     out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
     start = time.perf_counter()
-    result = run_case(cfg, out, progress=False)
-    s = result.summary
+    try:
+        s = run_case(cfg, out, progress=False).summary
+    except InstabilityError as err:        # a row of its own, not the end of the benchmark
+        s = json.loads((out / "summary.json").read_text())
+        print(f"{label}: {err}", flush=True)
     row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
            "kernel": cfg.numerics.kernel, "laminar_viscosity": cfg.numerics.laminar_viscosity,
            "water": s["counts"]["water"], "walls": s["counts"]["walls"], "steps": s["steps"],
            "simulated_s": s["simulated_time_s"], "compile_s": s["wall_time_s"]["compile_and_first_step"],
            "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
            "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
-           "metrics": s["metrics"], "run_dir": str(out.relative_to(ROOT))}
+           "message": s.get("message", ""), "metrics": s["metrics"],
+           "run_dir": str(out.relative_to(ROOT))}
     print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
           flush=True)
     return row
@@ -141,6 +148,14 @@ def _front(entry):
     return f"{entry['rmse']:.3f}" + (f" ({shifted['rmse']:.3f})" if shifted else "")
 
 
+def _energy(e):
+    return (f"{_f(e['largest_rise_over_initial'], '{:.1e}')}, "
+            f"{_f(e['largest_step_rise_over_initial'], '{:.1e}')}")
+
+
+NOTES = "<!-- notes: written by hand, kept when the tables are rewritten -->"
+
+
 def write_table(rows, path: Path, command: str):
     lines = ["# Benchmark results", "",
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
@@ -151,14 +166,23 @@ def write_table(rows, path: Path, command: str):
              "Dam break (paper 3.1) against Buchner 2002: P1 is the paper's 90 mm sensor on the "
              "right wall, its face from y = 0.160 down to 0.070 m (Marrone et al. 2011's set-up); "
              "the point at y = 0.160 m is in the last columns. Simulated records smoothed by a "
-             "running mean over ΔT = 0.1, raw first peak in brackets. Experiment: impact "
-             "T = 2.48, first peak 0.687, plateau (T 3.5–4.5) 0.549.", "",
+             "running mean over ΔT = 0.1, raw first peak in brackets; the impact (first "
+             "P ≥ 0.1) is read from the raw record, which a centred mean would move earlier "
+             "by up to ΔT/2. Experiment: impact T = 2.48, first peak 0.687, plateau "
+             "(T 3.5–4.5) 0.549. Energy rise: the largest rise of kinetic + potential + "
+             "compressional energy above its initial value, then the largest rise from one "
+             "5 ms sample to the next, both over E0.", "",
              "| case | water / walls | steps | compile s | run s | M p-steps/s | P1 impact ΔT | "
              "P1 first peak (raw) | peak error | P1 plateau | plateau error | P1 RMSE (T 2–6.5) | "
-             "P2 RMSE | energy rise / E0 | point 0.16 m: impact ΔT, RMSE |",
+             "P2 RMSE | energy rise / E0: above E0, between samples | point 0.16 m: impact ΔT, RMSE |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         m = r["metrics"]
+        if r.get("status") == "unstable" and r["config"].endswith("dam_break.toml"):
+            lines.append(f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | "
+                         f"{r['compile_s']:.1f} | {r['run_s']:.1f} | – | "
+                         f"{r['message']} |" + " – |" * 8)
+            continue
         if "probes" not in m:
             continue
         p1 = m["probes"]["P1"]
@@ -170,8 +194,7 @@ def write_table(rows, path: Path, command: str):
             f"{_f(p1['first_peak_error'], '{:+.0%}')} | {_f(p1['sim']['plateau_mean'], '{:.3f}')} | "
             f"{_f(p1['plateau_error'], '{:+.0%}')} | {_f(p1['rmse_window'], '{:.3f}')} | "
             f"{_f(m['probes']['P2']['rmse_window'], '{:.3f}')} | "
-            f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} | "
-            f"{_point(m['probes'].get('P1_point'))} |")
+            f"{_energy(m['energy'])} | {_point(m['probes'].get('P1_point'))} |")
     lines += ["", "The same metrics on published simulations (stored in "
               "`taichi_sph/reference/dam_break_pressure/`, same running mean): Marrone et al. "
               "(2011)'s δ-SPH at its sensors, and De Courcy et al. (2024)'s point sensors at "
@@ -189,7 +212,8 @@ def write_table(rows, path: Path, command: str):
     lines += ["", "Martin & Moyce (1952) column, n² = 2: front Z = x/a against T = t·sqrt(2g/a).", "",
               "Raw, and in brackets with T + 0.175 for the experiment's gate opening.", "",
               "| case | water / walls | steps | compile s | run s | M p-steps/s | RMSE Z, table (T ≤ 3.3) | "
-              "RMSE Z, Fig. 3 digitisation (T ≤ 8.6) | energy rise / E0 |",
+              "RMSE Z, Fig. 3 digitisation (T ≤ 8.6) | energy rise / E0: above E0, between "
+              "samples |",
               "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         m = r["metrics"]
@@ -199,7 +223,7 @@ def write_table(rows, path: Path, command: str):
             f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
             f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
             f"{_front(m['front'][MM_TABLE])} | {_front(m['front'][MM_PYSPH])} | "
-            f"{_f(m['energy']['largest_rise_over_initial'], '{:.1e}')} |")
+            f"{_energy(m['energy'])} |")
     hs = [r for r in rows if "hydrostatic" in r["metrics"]]
     if hs:
         lines += ["", "Hydrostatic tank (acceptance: no particle leaves, max speed < 1% sqrt(gH), "
@@ -215,45 +239,11 @@ def write_table(rows, path: Path, command: str):
                 f"{h['max_speed_over_sqrt_gH']:.2%} | {h['layer_pressure_max_rel_error']:.2%} | "
                 f"{h['layer_pressure_mean_rel_error']:.2%} |")
     lines += ["", "Peers on this machine (`../shared/PEERS.md`): DualSPHysics 5.4 CPU 2.52 M "
-              "fluid particle-steps/s on 2 threads, PySPH δ-SPH 0.69 M, SPH_Taichi 0.62–2.8 M.", "",
-              "## Reading the numbers", "",
-              "- P1, the 90 mm sensor: every error falls as Δx falls (impact +0.09, -0.02, -0.01; "
-              "peak +1321%, +425%, +18%; plateau +88%, +63%, +12%; RMSE 1.75, 0.70, 0.27). The "
-              "coarse runs' peaks are the impact's acoustic spike low on the sensor face.",
-              "- The point at y = 0.160 m (the experiment's sensor centre) rises about 0.25 late "
-              "at every resolution: the tongue, 0.04 m deep there (Ritter's shallow-water "
-              "depth), piles up in the corner, and no wall variant moves it at H/Δx = 80 "
-              "(`benchmarks/WALL_STUDY.md`). De Courcy et al.'s simulated point at 160 mm is "
-              "later still (+0.36, peak -64%); their point at 60 mm is early and high.",
-              "- The capped wall gradient (`numerics.wall_gradient = \"capped\"`) changes the "
-              "sensor's P1 little (RMSE 0.63 against 0.70 at H/Δx = 40, equal at 80); it moves "
-              "the point's impact at H/Δx = 40 only (+0.12 against +0.26), so it stays an option.",
-              "- A wall that holds water in tension off its face (`numerics.wall_tension = "
-              "\"hold_off_face\"`) keeps the dam break's energy from rising at every "
-              "resolution (the transient at t ≈ 0.04 s falls from 2.7e-4 to 4e-6 E0 sampled "
-              "every 0.5 ms) and lowers the H/Δx = 40 errors (peak +109%, RMSE 0.45), but its "
-              "impact errors do not shrink (+0.04, -0.07, -0.06) and its coarse plateau is +440%; "
-              "no setting here meets both acceptance items yet.",
-              "- P2 (0.584 m up) sees only the thin run-up sheet and its spray; its RMSE grows "
-              "with resolution (sensor 0.11, 0.18, 0.25; point 0.11, 0.16, 0.16), as Marrone et "
-              "al.'s own does (0.038, 0.064, 0.080): finer runs resolve the sheet's spikes. "
-              "P1's impact, peak and plateau windows do not apply to P2 (its record is near "
-              "zero before T = 3.5), so only the RMSE is read.",
-              "- The Martin & Moyce front runs ahead of the measured one, more so when finer "
-              "(less numerical dissipation); the experiment's gate opened in finite time, and with "
-              "the usual +0.175 delay the RMSE is 0.12–0.17 a. Both stay below Ritter's Z = 1 + 2T.",
-              "- Energy (kinetic + potential + compressional, at the leap-frog's predicted whole "
-              "step) falls through the dam break but for one transient: as the release wave "
-              "first reflects off the back wall (t ≈ 0.04 s) it rises by 1.3e-4 E0 (H/Δx = 40; "
-              "1.0e-4 at 80) for about 4 ms and comes back to its falling trend: the first "
-              "column at the back wall goes into tension (-6 kPa) and the clamp stops the wall "
-              "from holding it. Without the clamp "
-              "the dam break's energy never rises, but water is drawn through the floor at "
-              "H/Δx = 80. The column's 5e-3 are single samples at a droplet's impact near the "
-              "back wall (t = 0.355 s at a/Δx = 40), gone the next sample (1.2e-4 with "
-              "hold_off_face).",
-              "- Small scenes are bound by Taichi's fixed cost per parallel loop (about 0.1 ms on "
-              "this machine, 6 loops a step), large ones by the fused neighbour loop.", ""]
+              "fluid particle-steps/s on 2 threads, PySPH δ-SPH 0.69 M, SPH_Taichi 0.62–2.8 M.", ""]
+    old = path.read_text(encoding="utf-8") if path.exists() else ""
+    notes = old[old.index(NOTES):] if NOTES in old else NOTES + "\n\n## Reading the numbers\n"
+    lines.append(notes.rstrip("\n"))
+    lines.append("")
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
