@@ -43,13 +43,19 @@ MM_TABLE = "dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"
 MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
 
 
+# The wall options run as ladders of their own, each beside the default's.
+WALL_OPTIONS = {"mirror_point ghosts": "numerics.ghost_sampling=mirror_point",
+                "capped wall gradient": "numerics.wall_gradient=capped",
+                "walls push only": "numerics.wall_tension=push_only"}
+
+
 def cases(quick: bool):
     H = 0.6
     ladder = [20, 40] if quick else [20, 40, 80]
     for n in ladder:
         yield (f"dam_break H/dx={n}", "configs/dam_break.toml",
                [f"numerics.dx={H / n!r}", "run.output_interval=0.25"])
-    for n in ([20, 40] if quick else [20, 40]):
+    for n in (20, 40):
         yield (f"martin_moyce a/dx={n}", "configs/martin_moyce.toml",
                [f"numerics.dx={0.2 / n!r}", "run.output_interval=0.85"])
     if not quick:
@@ -57,18 +63,10 @@ def cases(quick: bool):
         yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
                [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
                 "numerics.laminar_viscosity=newtonian_stress"])
-        for n in (20, 40, 80):
-            yield (f"dam_break H/dx={n}, mirror_point ghosts", "configs/dam_break.toml",
-                   [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
-                    "numerics.ghost_sampling=mirror_point"])
-        for n in (20, 40, 80):
-            yield (f"dam_break H/dx={n}, capped wall gradient", "configs/dam_break.toml",
-                   [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
-                    "numerics.wall_gradient=capped"])
-        for n in (20, 40, 80):
-            yield (f"dam_break H/dx={n}, walls push only", "configs/dam_break.toml",
-                   [f"numerics.dx={H / n!r}", "run.output_interval=0.25",
-                    "numerics.wall_tension=push_only"])
+        for label, option in WALL_OPTIONS.items():
+            for n in (20, 40, 80):
+                yield (f"dam_break H/dx={n}, {label}", "configs/dam_break.toml",
+                       [f"numerics.dx={H / n!r}", "run.output_interval=0.25", option])
 
 
 # Marrone et al. (2011)'s own δ-SPH records (a published simulation, stored with the

@@ -94,26 +94,15 @@ def _parser() -> argparse.ArgumentParser:
 
 def _render_overrides(args) -> list[str]:
     """The picture flags as render.* overrides, checked like the file."""
-    out = []
-    flags = {"backend": "backend", "color_by": "color_by", "colormap": "colormap",
-             "fps": "fps", "width": "width", "height": "height", "radius": "particle_radius",
-             "interfaces": "interfaces", "gif": "gif"}
-    for attr, key in flags.items():
-        value = getattr(args, attr, None)
-        if value is None:
-            continue
-        if isinstance(value, bool):
-            out.append(f"render.{key}={'true' if value else 'false'}")
-        elif isinstance(value, str):
-            out.append(f"render.{key}={value!r}".replace("'", '"'))
-        else:
-            out.append(f"render.{key}={value!r}")
-    if getattr(args, "range", None):
-        out.append(f"render.range={list(args.range)!r}")
+    from .io.toml_writer import format_value
+    keys = {"backend": "backend", "color_by": "color_by", "colormap": "colormap",
+            "range": "range", "fps": "fps", "width": "width", "height": "height",
+            "radius": "particle_radius", "interfaces": "interfaces", "gif": "gif"}
+    values = {key: getattr(args, attr, None) for attr, key in keys.items()}
     if getattr(args, "region", None):
-        x0, y0, x1, y1 = args.region
-        out += [f"render.region_min={[x0, y0]!r}", f"render.region_max={[x1, y1]!r}"]
-    return out
+        values["region_min"], values["region_max"] = args.region[:2], args.region[2:]
+    return [f"render.{key}={format_value(value, f'render.{key}')}"
+            for key, value in values.items() if value is not None]
 
 
 def _default_out(cfg) -> Path:

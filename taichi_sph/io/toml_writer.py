@@ -70,6 +70,12 @@ def _format_value(value: Any, key_path: str) -> str:
     raise TypeError(f"{key_path}: unsupported type {type(value).__name__} for TOML")
 
 
+def format_value(value: Any, key_path: str = "value") -> str:
+    """An inline TOML value (scalar or list of scalars), as the writer spells it: for building
+    ``--set KEY=VALUE`` overrides from Python values."""
+    return _format_value(value, key_path)
+
+
 def _check_key(key: Any, parent_path: str) -> str:
     """Return ``key`` if it is a string; TOML keys cannot be anything else."""
     if not isinstance(key, str):

@@ -53,8 +53,7 @@ def render_run(run_dir: str | Path, cfg: SceneConfig, *, out: str | Path | None 
     first = Snapshot.load(files[0])
     renderer = FrameRenderer(cfg, walls, first, log=log)
     video = Path(out) if out else run_dir / f"{video_name(cfg)}.mp4"
-    gif = video.with_suffix(".gif") if cfg.render.gif else None
-    writer = VideoWriter(video, cfg.render.fps, gif_path=gif, gif_width=cfg.render.gif_width)
+    writer = VideoWriter.for_render(video, cfg.render)
     times, drawing = [], 0.0
     still_image, best = None, None
     try:
@@ -78,7 +77,7 @@ def render_run(run_dir: str | Path, cfg: SceneConfig, *, out: str | Path | None 
         written = write_plots(cfg, run_dir)
     log(f"video: {video} ({writer.frames} frames, {renderer.backend}, "
         f"{1e3 * drawing / max(writer.frames, 1):.1f} ms a frame)")
-    return RenderResult(video, gif, still, renderer.backend, writer.frames,
+    return RenderResult(video, writer.gif_path, still, renderer.backend, writer.frames,
                         drawing / max(writer.frames, 1), written)
 
 
@@ -89,9 +88,7 @@ class LiveVideo:
         self.cfg, self.run_dir, self.walls, self.log = cfg, Path(run_dir), walls, log
         self.renderer = None
         self.path = self.run_dir / f"{video_name(cfg)}.mp4"
-        gif = self.path.with_suffix(".gif") if cfg.render.gif else None
-        self.writer = VideoWriter(self.path, cfg.render.fps, gif_path=gif,
-                                  gif_width=cfg.render.gif_width)
+        self.writer = VideoWriter.for_render(self.path, cfg.render)
         self.seconds = 0.0
         self.last_image = None
 

@@ -118,6 +118,8 @@ class FrameRenderer:
         self.range = (lo, hi) if hi > lo else default_range(cfg).get(self.opts.color_by, (0, 1))
         self.lut = style.colour_lut(self.opts.colormap) if self.field else None
         self.wall_px = self.view.to_pixels(self.walls) if self.walls.size else None
+        self.wall_rgb = np.tile(np.asarray(style.PALETTE["wall"], np.float32),
+                                (self.walls.shape[0], 1))      # walls never change colour
         self.height_T = cfg.validation.reference_height
         self.g = math.hypot(*cfg.numerics.gravity)
         self.overlay = Overlay(self.view.width, self.view.height)
@@ -129,23 +131,28 @@ class FrameRenderer:
         values = self.field.values(snap) * self.field.unit_scale
         return style.field_colours(values, self.lut, *self.range, base)
 
-    def render(self, snap: Snapshot) -> np.ndarray:
-        """(H, W, 3) uint8 picture of ``snap``."""
+    def discs(self, snap: Snapshot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pixel centres and colours of what the back-end draws: the walls, then ``snap``."""
         px, py = self.view.to_pixels(snap.x)
         rgb = self.colours(snap)
         if self.wall_px is not None:
             px = np.concatenate([self.wall_px[0], px])
             py = np.concatenate([self.wall_px[1], py])
-            wall_rgb = np.broadcast_to(np.asarray(style.PALETTE["wall"], np.float32),
-                                       (self.walls.shape[0], 3))
-            rgb = np.concatenate([wall_rgb, rgb])
-        image = self.raster.draw(px, py, rgb, self.radius_px)
+            rgb = np.concatenate([self.wall_rgb, rgb])
+        return px, py, rgb
+
+    def overlays(self, image: np.ndarray, snap: Snapshot) -> np.ndarray:
+        """The interface lines, clock and colour bar (or legend) over the back-end's picture."""
         lines = self.interface_lines(snap) if self.opts.interfaces else []
         clock = self.clock_text(snap.time) if self.opts.clock else None
         if self.field is not None:
             bar = (self.field.label, self.range, self.lut)
             return self.overlay.draw(image, lines, clock, colour_bar=bar)
         return self.overlay.draw(image, lines, clock, legend=style.legend_entries(snap))
+
+    def render(self, snap: Snapshot) -> np.ndarray:
+        """(H, W, 3) uint8 picture of ``snap``."""
+        return self.overlays(self.raster.draw(*self.discs(snap), self.radius_px), snap)
 
     def interface_lines(self, snap: Snapshot) -> list[tuple[np.ndarray, tuple]]:
         """Pixel polylines of z1, z2, z3 (each split where a bin is empty)."""

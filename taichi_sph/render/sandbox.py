@@ -55,8 +55,6 @@ class Sandbox:
         self.sim = Simulation(scene, plan, real=backend["real"],
                               deterministic=backend["deterministic"])
         self.knobs = WATER_KNOBS
-        self.values = {k.param: float(getattr(self.sim.params[None], k.param))
-                       for k in self.knobs}
         self.time_scale = 0.25          # simulated s per shown s: slow motion by default
         self.paused = False
         self.frames = 0
@@ -80,9 +78,11 @@ class Sandbox:
         if knob is None:
             raise KeyError(f"no sandbox constant {param!r}: expected one of "
                            f"{[k.param for k in self.knobs]}")
-        value = float(np.clip(value, knob.low, knob.high))
-        self.values[param] = value
-        self.sim.set_params(**{param: value})
+        self.sim.set_params(**{param: float(np.clip(value, knob.low, knob.high))})
+
+    def constant(self, param: str) -> float:
+        """A knob's constant as the solver has it now."""
+        return float(getattr(self.sim.params[None], param))
 
     def toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -148,8 +148,9 @@ class Sandbox:
             if w.button("reset"):
                 self.reset()
             for k in self.knobs:
-                value = w.slider_float(k.label, self.values[k.param], k.low, k.high)
-                if value != self.values[k.param]:
+                now = self.constant(k.param)
+                value = w.slider_float(k.label, now, k.low, k.high)
+                if value != now:
                     self.set_constant(k.param, value)
             self.time_scale = w.slider_float("time scale", self.time_scale,
                                              0.01, 2.0)

@@ -91,31 +91,26 @@ FIELDS = {
 }
 
 
+def _palette_masks(snap: Snapshot) -> dict[str, np.ndarray]:
+    """Which particles each particle palette entry colours (the paper's figure 9 states)."""
+    soil = snap.phase == SOIL
+    erodible = np.asarray(snap.arrays.get("erodible", np.zeros(snap.count, bool)), bool)
+    return {"water": snap.phase == WATER, "immobile sediment": soil & ~erodible,
+            "erodible sediment": soil & erodible}
+
+
 def phase_colours(snap: Snapshot) -> np.ndarray:
     """(N, 3) RGB in [0, 1] by the paper's palette."""
     rgb = np.empty((snap.count, 3), dtype=np.float32)
     rgb[:] = PALETTE["water"]
-    soil = snap.phase == SOIL
-    if soil.any():
-        erodible = np.asarray(snap.arrays.get("erodible", np.zeros(snap.count, bool)), bool)
-        rgb[soil & ~erodible] = PALETTE["immobile sediment"]
-        rgb[soil & erodible] = PALETTE["erodible sediment"]
+    for name, mask in _palette_masks(snap).items():
+        rgb[mask] = PALETTE[name]
     return rgb
 
 
 def legend_entries(snap: Snapshot) -> list[tuple[str, tuple[float, float, float]]]:
     """The palette entries present in a frame, for the legend."""
-    names = []
-    if (snap.phase == WATER).any():
-        names.append("water")
-    soil = snap.phase == SOIL
-    if soil.any():
-        erodible = np.asarray(snap.arrays.get("erodible", np.zeros(snap.count, bool)), bool)
-        if (soil & ~erodible).any():
-            names.append("immobile sediment")
-        if (soil & erodible).any():
-            names.append("erodible sediment")
-    return [(n, PALETTE[n]) for n in names]
+    return [(name, PALETTE[name]) for name, mask in _palette_masks(snap).items() if mask.any()]
 
 
 def colour_lut(name: str, n: int = 256) -> np.ndarray:

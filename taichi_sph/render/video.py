@@ -32,6 +32,14 @@ class VideoWriter:
         self._gif_frames: list = []
         self.frames = 0
 
+    @classmethod
+    def for_render(cls, path: str | Path, opts) -> "VideoWriter":
+        """The writer a ``[render]`` table asks for: its fps, and a GIF beside the MP4 if
+        ``opts.gif``."""
+        path = Path(path)
+        return cls(path, opts.fps, gif_path=path.with_suffix(".gif") if opts.gif else None,
+                   gif_width=opts.gif_width)
+
     def append(self, image: np.ndarray) -> None:
         self._mp4.append_data(image)
         if self.gif_path is not None:

@@ -82,6 +82,7 @@ class Simulation:
         # the face keep their tension in the wall pair (the natural standoff is Δx/2).
         self.hold_tension = cfg.numerics.wall_tension == "hold_off_face"
         self.hold_distance = HOLD_OFF_FACE * cfg.numerics.dx
+        self.ghost_normals = self.geometric_normal or self.hold_tension   # wall's own normal
         # The water–ghost pair's gradient: with "capped", |dW/dr| never falls below its
         # peak as r shrinks (r is floored at where it peaks); 0 keeps the kernel's own.
         self.wall_gradient_r_min = (GRADIENT_PEAK[cfg.numerics.kernel] * scene.h
@@ -123,7 +124,7 @@ class Simulation:
             self.walls.add("mass", real, state=True)
             if self.mirror_sampling:
                 self.walls.add("x_mirror", real, (2,), state=True)
-            if self.geometric_normal or self.hold_tension:
+            if self.ghost_normals:
                 self.walls.add("normal", real, (2,), state=True)
             if self.hold_tension:
                 self.walls.add("depth", real, state=True)     # ghost's distance behind the face
@@ -133,7 +134,7 @@ class Simulation:
             ghost_arrays = dict(x=scene.wall_x, mass=water.density * scene.wall_volume)
             if self.mirror_sampling:
                 ghost_arrays["x_mirror"] = scene.wall_mirror
-            if self.geometric_normal or self.hold_tension:
+            if self.ghost_normals:
                 ghost_arrays["normal"] = scene.wall_normals
             if self.hold_tension:
                 ghost_arrays["depth"] = scene.wall_depths

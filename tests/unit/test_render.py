@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from render_scene import render, scene
+from render_scene import render
 from taichi_sph.render import VideoWriter, style
 from taichi_sph.render.frame import View
 from taichi_sph.render.raster import HeadlessRaster, disc_offsets, ggui_status
@@ -65,7 +65,6 @@ def test_a_field_colours_through_the_map_and_leaves_undefined_particles_in_phase
 
 
 def test_pressure_runs_along_the_colour_bar():
-    snap, _, parts = scene()
     image, renderer, parts, _ = render("headless", "pressure", range="[0.0, 4.0]")
     water = parts["water"]
     got = _colour_at(image, renderer.view, water[[0, -1]])
