@@ -26,6 +26,7 @@ GhostSampling = Literal["ghost_position", "mirror_point"]
 WallNormal = Literal["kernel_gradient", "geometric"]
 WallGradient = Literal["kernel", "capped"]
 WallTension = Literal["push_only", "hold_off_face"]
+ParticleShifting = Literal["none", "sun2017"]
 ProbeQuantity = Literal["pressure"]
 RenderBackend = Literal["auto", "ggui", "headless"]
 ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
@@ -121,6 +122,13 @@ class NumericsConfig:
     wall_artificial_viscosity: bool = doc(
         "apply the water's artificial viscosity (E3–E6) against ghost walls too, to the normal "
         "velocity only (the wall stays free-slip): it damps impacts on walls", True)
+    particle_shifting: ParticleShifting = doc(
+        "particle shifting: none (the paper's δ-SPH) or sun2017 (the PST of Sun et al. 2017's "
+        "δ+-SPH: each step the water moves down its concentration gradient by 4 h U_max dt "
+        "Σ_j [1 + 0.2 (W_ij/W(Δx))^4] ∇W_ij V_j, ghosts included, tangentially only near a "
+        "free surface; velocity and density are not changed). Without it the column of water "
+        "next to a wall under a turning flow drifts off the ghost lattice and reads high (the "
+        "dam break's P1 plateau +28%); see benchmarks/RESULTS.md", "none")
     laminar_viscosity: LaminarViscosity = doc(
         "laminar viscosity of E10–E11: morris1997 (Morris et al. 1997's pairwise form of "
         "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "

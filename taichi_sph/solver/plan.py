@@ -78,10 +78,13 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
             if n.wall_normal == "geometric" or n.ghost_sampling == "mirror_point":
                 wall.append("geometric normal")
             terms.append("ghost walls (" + ", ".join(wall) + ")")
+        if n.particle_shifting == "sun2017":
+            terms.append("shifting direction, Sun et al. 2017")
         passes.append(Pass("water_rates", "one fused neighbour loop: " + ", ".join(terms)))
-        passes.append(Pass("water_leapfrog",
-                           "leap-frog (E32), dt from the CFL, force and viscous limits (E33), "
-                           "stability checks"))
+        leapfrog = "leap-frog (E32), dt from the CFL, force and viscous limits (E33), "
+        if n.particle_shifting == "sun2017":
+            leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
+        passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
     if has_probes and has_water:
         passes.append(Pass("probes", "Shepard-averaged water pressure at the probe points "
                            "(a sensor of finite size: the mean over points across its face)"))

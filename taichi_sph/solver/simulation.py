@@ -6,7 +6,8 @@ passes see ρ and v predicted at the whole step):
 1. ``walls_from_water``  ghost p, ρ from the water around them (E30–E31, Adami 2012);
 2. ``water_shear_stress`` τ = 2μė from the SPH velocity gradient (E10–E11, E21), if on;
 3. ``water_rates``       dρ/dt and dv/dt in one fused neighbour loop (E2–E8, E12–E13);
-4. ``water_leapfrog``    dt from E33 and the force/viscous limits, kick, drift, checks;
+4. ``water_leapfrog``    dt from E33 and the force/viscous limits, kick, drift (plus the
+                         particle shift, if on), checks;
 5. ``water_sort``        re-sort the water by cell for the next step.
 
 Only the passes of the plan are ever called, so only they compile. The constants a
@@ -21,7 +22,7 @@ import taichi as ti
 from ..core.grid import Grid
 from ..core.kernels import GRADIENT_PEAK, KERNELS, SUPPORT
 from ..core.particles import ParticleSet
-from ..physics import boundary, fluid
+from ..physics import boundary, fluid, shifting
 from ..scene.build import Scene
 from .plan import Plan
 
@@ -94,6 +95,8 @@ class Simulation:
         self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
         self.wall_diffusion = self.use_diffusion and cfg.numerics.wall_density_diffusion
         self.viscosity = plan.laminar_viscosity
+        self.shifting = cfg.numerics.particle_shifting == "sun2017"
+        self.dx = cfg.numerics.dx
 
         water = cfg.materials.water
         self.params = ti.Struct.field({
@@ -119,6 +122,8 @@ class Simulation:
         wp.add("drho", real)
         if self.viscosity == "newtonian_stress":
             wp.add("tau", real, (2, 2))
+        if self.shifting:
+            wp.add("shift", real, (2,))                  # its direction, from water_rates
 
         self.walls = None
         if plan.has_walls:
@@ -307,7 +312,9 @@ class Simulation:
         ``wall_tension = "hold_off_face"`` (the default), for a particle at least 0.4 Δx off
         the face that moves away from the ghost: that pair keeps both pressures as they
         are, so the wall holds water in tension as it separates. With ``wall_gradient =
-        "capped"`` the pair's |dW/dr| is held at the peak for r inside it."""
+        "capped"`` the pair's |dW/dr| is held at the peak for r inside it. With
+        ``particle_shifting = "sun2017"`` the same loop sums the shift's direction over water
+        and ghosts (physics/shifting.py), which the leap-frog applies."""
         self.max_speed2[None] = 0.0
         self.max_accel2[None] = 0.0
         for i in range(n):
@@ -320,6 +327,11 @@ class Simulation:
             cx, cy = self.grid.cell_coords(xi)
             acc = prm.gravity
             drho, diffusion = 0.0, 0.0
+            # Particle shifting (if on): Σ [1 + R (W/W(Δx))^n] ∇W V, B_i and Σ ∇W V.
+            grad_c = ti.Vector.zero(self.real, 2)
+            kernel_gradient_sum = ti.Vector.zero(self.real, 2)
+            renormalisation = ti.Matrix.zero(self.real, 2, 2)
+            w_dx = self.w(self.dx, self.h)
             for dy in range(-self.grid.reach, self.grid.reach + 1):
                 begin, end = self.water.cells.row_range(cx, cy, dy)
                 for j in range(begin, end):
@@ -350,6 +362,12 @@ class Simulation:
                         if ti.static(self.viscosity == "morris1997"):
                             acc += fluid.morris_viscous_acceleration(
                                 prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
+                        if ti.static(self.shifting):
+                            grad_c += shifting.concentration_gradient_term(
+                                self.w(r, self.h), w_dx, volume_j, grad_w)
+                            kernel_gradient_sum += volume_j * grad_w
+                            renormalisation += shifting.renormalisation_term(volume_j, x_ij,
+                                                                             grad_w)
             if ti.static(self.has_walls):
                 # Walls push and never pull (both pressures of the pair taken ≥ 0), but
                 # for a particle near its natural standoff that is leaving the ghost
@@ -400,10 +418,21 @@ class Simulation:
                                                           0.5 * (rho_i + rho_g), prm.alpha,
                                                           prm.beta)
                                 acc -= mass_g * pi_ig * grad_w
+                            if ti.static(self.shifting):      # the kernel's own gradient
+                                grad_w_ig = self._grad_w(x_ig, r)
+                                volume_g = mass_g / rho_g
+                                grad_c += shifting.concentration_gradient_term(
+                                    self.w(r, self.h), w_dx, volume_g, grad_w_ig)
+                                kernel_gradient_sum += volume_g * grad_w_ig
+                                renormalisation += shifting.renormalisation_term(
+                                    volume_g, x_ig, grad_w_ig)
             if ti.static(self.use_diffusion):
                 drho += prm.delta * self.h * prm.c0 * diffusion
             self.water.dv[i] = acc
             self.water.drho[i] = drho
+            if ti.static(self.shifting):
+                self.water.shift[i] = shifting.shift_direction(grad_c, renormalisation,
+                                                               kernel_gradient_sum, self.h)
             ti.atomic_max(self.max_speed2[None], vi.norm_sqr())    # for the next dt (E33)
             ti.atomic_max(self.max_accel2[None], acc.norm_sqr())
 
@@ -428,7 +457,8 @@ class Simulation:
         as in Bui et al. (2008). (Evaluating the rates with the half-step values
         themselves would advance the acoustic pair (ρ, v) by forward Euler, which grows.)
         dt_n = min(C h / (c_f0 + max|v|) (E33), C_f sqrt(h / max|a|), the viscous limit).
-        Then the stability checks."""
+        With particle shifting on, x^{n+1} also takes δr = A h U_max dt_n Σ[...] (Sun et al.
+        2017; physics/shifting.py), at most MAX_SHIFT Δx. Then the stability checks."""
         prm = self.params[None]
         dt = prm.cfl * self.h / (prm.c0 + ti.sqrt(self.max_speed2[None]))
         amax = ti.sqrt(self.max_accel2[None])
@@ -436,6 +466,8 @@ class Simulation:
             dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
         dt = ti.min(dt, prm.dt_viscous)
         kick = 0.5 * (self.dt_prev[None] + dt)
+        shift_scale = shifting.SHIFT_COEFFICIENT * ti.sqrt(self.max_speed2[None]) * dt
+        max_shift = shifting.MAX_SHIFT * self.dx
         self.dt[None] = dt
         self.dt_prev[None] = dt
         self.failure[None] = _NO_FAILURE
@@ -444,6 +476,8 @@ class Simulation:
             v_half = self.water.v_half[i] + kick * a
             rho_half = self.water.rho_half[i] + kick * drho
             x = self.water.x[i] + dt * v_half
+            if ti.static(self.shifting):
+                x += shifting.limited_shift(self.water.shift[i], shift_scale, max_shift)
             v = v_half + 0.5 * dt * a
             self.water.x[i] = x
             self.water.v_half[i] = v_half

@@ -38,3 +38,23 @@ def test_water_scene_launches_only_its_plan(tmp_path):
 def test_a_term_switched_on_adds_its_pass(tmp_path):
     launched, steps = _launched(tmp_path, ["numerics.laminar_viscosity=newtonian_stress"])
     assert launched["water_shear_stress"] == steps
+
+
+def test_particle_shifting_is_compiled_only_when_asked_for(tmp_path):
+    """Shifting lives inside water_rates and water_leapfrog (no pass of its own), so what
+    shows that a scene without it runs none of it is the plan and the fields: the shift
+    field is allocated, and the plan names the term, only with it on."""
+    from taichi_sph.driver import describe
+    from taichi_sph.core.backend import init_taichi
+    from taichi_sph.solver.simulation import Simulation
+    import taichi as ti
+    for shifting, expected in (("none", False), ("sun2017", True)):
+        cfg = load_config("configs/dam_break.toml",
+                          ["numerics.dx=0.05", f"numerics.particle_shifting={shifting}"])
+        _, scene, plan = describe(cfg)
+        assert any("Sun et al. 2017" in p.does for p in plan.passes) == expected
+        backend = init_taichi("cpu", "f32", 0)
+        sim = Simulation(scene, plan, real=backend["real"])
+        assert hasattr(sim.water, "shift") == expected
+        sim.step()
+        ti.reset()

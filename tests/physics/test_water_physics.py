@@ -195,3 +195,62 @@ def test_a_wall_that_holds_water_off_its_face_cuts_the_energy_transient(tmp_path
     if high is not None:
         assert energy["largest_rise_over_initial"] < high
     assert energy["n_water_min"] == energy["n_water_max"] == 3200
+
+
+def _wall_columns(run_dir, dx, T_window=(3.5, 4.5), band=(0.07, 0.16), wall=3.22):
+    """Mean P = p/(ρgH) of the first two columns of water off the right wall (each Δx
+    wide) over P1's face and the plateau window, from the run's frames."""
+    H, g = 0.6, 9.81
+    sums = np.zeros(2)
+    counts = np.zeros(2)
+    for frame in sorted((run_dir / "frames").glob("frame_*.npz")):
+        with np.load(frame) as f:
+            T = float(f["time"]) * math.sqrt(g / H)
+            if not T_window[0] <= T <= T_window[1]:
+                continue
+            x, p = f["x"], f["p"]
+        column = np.floor((wall - x[:, 0]) / dx).astype(int)
+        on_face = (x[:, 1] >= band[0]) & (x[:, 1] < band[1])
+        for k in range(2):
+            sel = on_face & (column == k)
+            sums[k] += p[sel].sum() / (1000.0 * g * H)
+            counts[k] += sel.sum()
+    assert np.all(counts > 0)
+    return sums / counts
+
+
+def test_particle_shifting_takes_the_excess_off_the_water_next_to_the_wall(tmp_path):
+    """The dam break at H/Δx = 20 to the end of P1's plateau window (T = 4.5). Without
+    shifting the column of water next to the right wall drifts off the ghost lattice
+    under the turning flow and reads 0.24 above the column behind it over P1's face
+    (P = 0.76 against 0.52), which is what puts P1's plateau 28% high at every
+    resolution; with shifting (Sun et al. 2017) the excess is 0.10 and the count stays."""
+    dx = 0.03
+    excess = {}
+    for shifting in ("none", "sun2017"):
+        cfg = load_config("configs/dam_break.toml",
+                          [f"numerics.dx={dx}", "run.end_time=1.15", "run.output_interval=0.025",
+                           f"numerics.particle_shifting={shifting}"])
+        result = run_case(cfg, tmp_path / shifting, progress=False)
+        assert result.summary["status"] == "completed"
+        energy = result.summary["metrics"]["energy"]
+        assert energy["n_water_min"] == energy["n_water_max"] == 800
+        assert energy["largest_rise_over_initial"] <= 0.0
+        first, second = _wall_columns(tmp_path / shifting, dx)
+        excess[shifting] = first - second
+    assert excess["none"] > 0.2
+    assert excess["sun2017"] < 0.5 * excess["none"]
+
+
+def test_particle_shifting_leaves_still_water_still(tmp_path):
+    """The shift scales with the largest speed, so a still tank is left alone: the
+    hydrostatic bounds hold with it as without."""
+    cfg = load_config("configs/checks/hydrostatic_tank.toml",
+                      ["numerics.dx=0.025", "run.end_time=1.36", "run.output_interval=0.68",
+                       "run.series_interval=0.02", "numerics.particle_shifting=sun2017"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    m = result.summary["metrics"]["hydrostatic"]
+    assert result.summary["status"] == "completed"
+    assert m["particles_left"] == 0
+    assert m["max_speed_over_sqrt_gH"] < 0.01
+    assert m["layer_pressure_max_rel_error"] < 0.03

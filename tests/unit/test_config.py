@@ -432,6 +432,7 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("numerics.wall_gradient", "'clamped'", "one of 'kernel', 'capped'"),
     ("numerics.wall_density_diffusion", "'yes'", "true or false"),
     ("numerics.wall_tension", "'hold'", "one of 'push_only', 'hold_off_face'"),
+    ("numerics.particle_shifting", "'sun'", "one of 'none', 'sun2017'"),
     ("render.backend", "'opengl'", "one of 'auto', 'ggui', 'headless'"),
     ("render.color_by", "'temperature'", "one of 'phase', 'pressure'"),
     ("render.colormap", "'viridiss'", "did you mean 'viridis'"),

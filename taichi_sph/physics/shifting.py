@@ -1,0 +1,82 @@
+"""Particle shifting (the PST of Sun et al. 2017's δ+-SPH, which the paper names as its
+next step): each step, water particles move a little down the gradient of their own
+concentration, so that they stay evenly spread; velocity and density are left as they are.
+
+    δr_i = -A h U_max dt Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j,
+
+with A = 4, R = 0.2 and n = 4. Sun et al. write the factor as CFL·Ma·(2h)², which is
+4 h U_max dt for dt = CFL h / c0 and Ma = U_max / c0. The sum runs over water and ghosts,
+so that a wall counts as full and the water next to it is spread as evenly as inside.
+
+Near a free surface the sum would push particles out of the water, so only the tangential
+part of δr is kept there. The surface is found from the renormalisation matrix
+B_i = Σ_j V_j (x_j - x_i) ⊗ ∇_i W_ij of Marrone et al. (2010). B_i is the identity inside
+the water; its smallest eigenvalue λ_i is about 0.5 on a flat surface and 0.93 one layer
+below it. The outward normal is -B_i⁻¹ Σ_j ∇_i W_ij V_j. Spray, with λ_i below
+LAMBDA_SPLASH, does not shift.
+
+(Sun et al. also project the particles within a kernel's reach of the surface. Judging that
+needs each neighbour's surface flag from the last step, and reading it in the fused
+neighbour loop cost 40–65% of the step at H/Δx = 80. A threshold of 0.95 on the particle's
+own λ takes in the first two layers below a flat surface, and it left the dam break's energy
+record as it was.)
+"""
+
+import taichi as ti
+
+SHIFT_COEFFICIENT = 4.0      # A: CFL·Ma·(2h)² = 4 h U_max dt
+ANTI_CLUSTERING_R = 0.2      # R of Sun et al. 2017: a stronger push between close pairs
+ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017
+LAMBDA_INTERIOR = 0.95       # smallest eigenvalue of B_i at or above which it is inside
+LAMBDA_SPLASH = 0.4          # below it, spray or a thin splash: no shift
+MAX_SHIFT = 0.05             # Δx: the largest shift in one step (a guard; rarely reached)
+
+
+@ti.func
+def concentration_gradient_term(w_ij, w_dx, volume_j, grad_w):
+    """One pair of Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j."""
+    q = w_ij / w_dx
+    return volume_j * (1.0 + ANTI_CLUSTERING_R * q ** ANTI_CLUSTERING_N) * grad_w
+
+
+@ti.func
+def renormalisation_term(volume_j, x_ij, grad_w):
+    """One pair of B_i = Σ_j V_j (x_j - x_i) ⊗ ∇_i W_ij (x_ij = x_i - x_j)."""
+    return -volume_j * x_ij.outer_product(grad_w)
+
+
+@ti.func
+def smallest_eigenvalue(b):
+    """The smaller eigenvalue of B's symmetric part (2 × 2, closed form)."""
+    mean = 0.5 * (b[0, 0] + b[1, 1])
+    half_diff = 0.5 * (b[0, 0] - b[1, 1])
+    off = 0.5 * (b[0, 1] + b[1, 0])
+    return mean - ti.sqrt(half_diff * half_diff + off * off)
+
+
+@ti.func
+def shift_direction(grad_c, b, kernel_gradient_sum, h):
+    """-h Σ_j [...] ∇_i W_ij V_j, the dimensionless direction of δr_i. Near a free surface
+    (λ_i below LAMBDA_INTERIOR) its part along the outward normal is removed. Spray (λ_i
+    below LAMBDA_SPLASH) does not shift at all."""
+    out = -h * grad_c
+    lam = smallest_eigenvalue(b)
+    if lam < LAMBDA_SPLASH:
+        out *= 0.0
+    elif lam < LAMBDA_INTERIOR:
+        normal = -(b.inverse() @ kernel_gradient_sum)
+        norm2 = normal.norm_sqr()
+        if norm2 > 0.0:
+            normal /= ti.sqrt(norm2)
+            out -= out.dot(normal) * normal
+    return out
+
+
+@ti.func
+def limited_shift(direction, scale, max_shift):
+    """δr_i = scale · direction, its length capped at max_shift."""
+    ds = scale * direction
+    size = ds.norm()
+    if size > max_shift:
+        ds *= max_shift / size
+    return ds
