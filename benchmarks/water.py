@@ -9,12 +9,13 @@ git), and tables wall time, particle-steps per second and the error against the 
 - the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
 - the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost, and at
   H/Δx = 20, 40, 80 with ghosts sampling the water at their own position, with the capped
-  wall gradient and with walls that only push;
+  wall gradient, with walls that only push and with particle shifting (Sun et al. 2017);
 - the spread of the dam break's metrics when only the time step changes (Courant number
-  0.24 and 0.26 beside the default 0.25), for the default walls and for ghosts sampled at
-  their own position: what a single run's error can be trusted to.
+  0.24 and 0.26 beside the default 0.25), for the default walls, for ghosts sampled at
+  their own position and with particle shifting: what a single run's error can be
+  trusted to.
 
-    python benchmarks/water.py            # everything (about 25 min on 2 cores)
+    python benchmarks/water.py            # everything (about 35 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
 
@@ -46,15 +47,18 @@ MM_TABLE = "dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"
 MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
 
 
-# The wall options run as ladders of their own, each beside the default's.
+# The options run as ladders of their own, each beside the default's.
 GHOST_POSITION = "ghosts at their own position"
-WALL_OPTIONS = {GHOST_POSITION: "numerics.ghost_sampling=ghost_position",
-                "capped wall gradient": "numerics.wall_gradient=capped",
-                "walls push only": "numerics.wall_tension=push_only"}
+SHIFTING = "particle shifting"
+OPTIONS = {GHOST_POSITION: "numerics.ghost_sampling=ghost_position",
+           "capped wall gradient": "numerics.wall_gradient=capped",
+           "walls push only": "numerics.wall_tension=push_only",
+           SHIFTING: "numerics.particle_shifting=sun2017"}
 # The time-step spread: the dam break again at these Courant numbers (the default is 0.25).
 # Its violent phase is chaotic, so a change of dt alone moves the splash, and with it P1.
 SPREAD_CFL = (0.24, 0.26)
-SPREAD_OF = {"default walls": [], GHOST_POSITION: [WALL_OPTIONS[GHOST_POSITION]]}
+SPREAD_OF = {"default walls": [], GHOST_POSITION: [OPTIONS[GHOST_POSITION]],
+             SHIFTING: [OPTIONS[SHIFTING]]}
 
 
 def _dam_break_label(n: int, of: str = "default walls", cfl: float | None = None) -> str:
@@ -78,7 +82,7 @@ def cases(quick: bool):
         yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
                [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
                 "numerics.laminar_viscosity=newtonian_stress"])
-        for label, option in WALL_OPTIONS.items():
+        for label, option in OPTIONS.items():
             for n in (20, 40, 80):
                 yield (_dam_break_label(n, label), "configs/dam_break.toml",
                        [f"numerics.dx={H / n!r}", "run.output_interval=0.25", option])
