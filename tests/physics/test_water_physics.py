@@ -12,12 +12,15 @@ from taichi_sph.validation.cases import last_frame, read_csv
 pytestmark = pytest.mark.physics
 
 
-def test_hydrostatic_tank_stays_at_rest_with_rho_g_h_pressure(tmp_path):
+@pytest.mark.parametrize("shifting", ["none", "sun2017"])
+def test_hydrostatic_tank_stays_at_rest_with_rho_g_h_pressure(tmp_path, shifting):
     """H/Δx = 20 for t·sqrt(g/H) = 6: the issue's acceptance (H/Δx = 40, 20 time units)
-    is run by the benchmark; this is its coarse, fast version with the same bounds."""
+    is run by the benchmark; this is its coarse, fast version with the same bounds. With
+    particle shifting too: the shift scales with the largest speed, so still water is
+    left alone."""
     cfg = load_config("configs/checks/hydrostatic_tank.toml",
                       ["numerics.dx=0.025", "run.end_time=1.36", "run.output_interval=0.68",
-                       "run.series_interval=0.02"])
+                       "run.series_interval=0.02", f"numerics.particle_shifting={shifting}"])
     result = run_case(cfg, tmp_path / "run", progress=False)
     m = result.summary["metrics"]["hydrostatic"]
     assert result.summary["status"] == "completed"
@@ -241,16 +244,3 @@ def test_particle_shifting_takes_the_excess_off_the_water_next_to_the_wall(tmp_p
     assert excess["none"] > 0.2
     assert excess["sun2017"] < 0.5 * excess["none"]
 
-
-def test_particle_shifting_leaves_still_water_still(tmp_path):
-    """The shift scales with the largest speed, so a still tank is left alone: the
-    hydrostatic bounds hold with it as without."""
-    cfg = load_config("configs/checks/hydrostatic_tank.toml",
-                      ["numerics.dx=0.025", "run.end_time=1.36", "run.output_interval=0.68",
-                       "run.series_interval=0.02", "numerics.particle_shifting=sun2017"])
-    result = run_case(cfg, tmp_path / "run", progress=False)
-    m = result.summary["metrics"]["hydrostatic"]
-    assert result.summary["status"] == "completed"
-    assert m["particles_left"] == 0
-    assert m["max_speed_over_sqrt_gH"] < 0.01
-    assert m["layer_pressure_max_rel_error"] < 0.03
