@@ -9,7 +9,9 @@ git), and tables wall time, particle-steps per second and the error against the 
 - the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
 - the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost, and at
   H/Δx = 20, 40, 80 with ghosts sampling the water at their own position, with the capped
-  wall gradient, with walls that only push and with particle shifting (Sun et al. 2017);
+  wall gradient, with walls that only push, with particle shifting (Sun et al. 2017), and
+  with P1 and P2 read by a linear fit at the face instead of a Shepard average (with and
+  without shifting);
 - the spread of the dam break's metrics when only the time step changes (Courant number
   0.24 and 0.26 beside the default 0.25), for the default walls, for ghosts sampled at
   their own position and with particle shifting: what a single run's error can be
@@ -18,6 +20,8 @@ git), and tables wall time, particle-steps per second and the error against the 
     python benchmarks/water.py            # everything (about 35 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
+    python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
+                                                       # the text, keep the others
 
 Writes benchmarks/RESULTS.md (committed) and benchmarks/results_water.json.
 """
@@ -50,15 +54,19 @@ MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
 # The options run as ladders of their own, each beside the default's.
 GHOST_POSITION = "ghosts at their own position"
 SHIFTING = "particle shifting"
-OPTIONS = {GHOST_POSITION: "numerics.ghost_sampling=ghost_position",
-           "capped wall gradient": "numerics.wall_gradient=capped",
-           "walls push only": "numerics.wall_tension=push_only",
-           SHIFTING: "numerics.particle_shifting=sun2017"}
+LINEAR_PROBES = ["probes.0.interpolation=linear", "probes.1.interpolation=linear"]
+OPTIONS = {GHOST_POSITION: ["numerics.ghost_sampling=ghost_position"],
+           "capped wall gradient": ["numerics.wall_gradient=capped"],
+           "walls push only": ["numerics.wall_tension=push_only"],
+           SHIFTING: ["numerics.particle_shifting=sun2017"],
+           "linear probes": LINEAR_PROBES,
+           "particle shifting, linear probes": ["numerics.particle_shifting=sun2017",
+                                                *LINEAR_PROBES]}
 # The time-step spread: the dam break again at these Courant numbers (the default is 0.25).
 # Its violent phase is chaotic, so a change of dt alone moves the splash, and with it P1.
 SPREAD_CFL = (0.24, 0.26)
-SPREAD_OF = {"default walls": [], GHOST_POSITION: [OPTIONS[GHOST_POSITION]],
-             SHIFTING: [OPTIONS[SHIFTING]]}
+SPREAD_OF = {"default walls": [], GHOST_POSITION: OPTIONS[GHOST_POSITION],
+             SHIFTING: OPTIONS[SHIFTING]}
 
 
 def _dam_break_label(n: int, of: str = "default walls", cfl: float | None = None) -> str:
@@ -82,10 +90,10 @@ def cases(quick: bool):
         yield ("dam_break H/dx=80, newtonian_stress", "configs/dam_break.toml",
                [f"numerics.dx={H / 80!r}", "run.output_interval=0.25",
                 "numerics.laminar_viscosity=newtonian_stress"])
-        for label, option in OPTIONS.items():
+        for label, options in OPTIONS.items():
             for n in (20, 40, 80):
                 yield (_dam_break_label(n, label), "configs/dam_break.toml",
-                       [f"numerics.dx={H / n!r}", "run.output_interval=0.25", option])
+                       [f"numerics.dx={H / n!r}", "run.output_interval=0.25", *options])
     for of, options in SPREAD_OF.items():
         for n in ladder:
             for cfl in SPREAD_CFL:
@@ -313,11 +321,25 @@ def main():
     ap.add_argument("--quick", action="store_true", help="H/Δx = 20 and 40 only")
     ap.add_argument("--table-only", action="store_true",
                     help="rewrite RESULTS.md from results_water.json without running")
+    ap.add_argument("--only", metavar="TEXT",
+                    help="run only the cases whose name contains TEXT, replacing or adding "
+                         "their rows in results_water.json and keeping the others")
     args = ap.parse_args()
     results = ROOT / "benchmarks" / "results_water.json"
     command = "python benchmarks/water.py" + (" --quick" if args.quick else "")
     if args.table_only:
         rows = json.loads(results.read_text())
+    elif args.only:
+        chosen = [c for c in cases(args.quick) if args.only in c[0]]
+        if not chosen:
+            ap.error(f"--only {args.only!r}: no case's name contains it")
+        fresh = {c[0]: run_one(*c) for c in chosen}
+        old = {r["case"]: r for r in json.loads(results.read_text())} if results.exists() else {}
+        old.update(fresh)
+        order = [c[0] for c in cases(args.quick)]     # the table keeps the benchmark's order
+        rows = sorted(old.values(), key=lambda r: order.index(r["case"])
+                      if r["case"] in order else len(order))
+        results.write_text(json.dumps(rows, indent=2, default=float))
     else:
         rows = [run_one(*c) for c in cases(args.quick)]
         results.write_text(json.dumps(rows, indent=2, default=float))

@@ -28,6 +28,7 @@ WallGradient = Literal["kernel", "capped"]
 WallTension = Literal["push_only", "hold_off_face"]
 ParticleShifting = Literal["none", "sun2017"]
 ProbeQuantity = Literal["pressure"]
+ProbeInterpolation = Literal["shepard", "linear"]
 RenderBackend = Literal["auto", "ggui", "headless"]
 ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
 Colormap = Literal["viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm",
@@ -200,8 +201,14 @@ class ProbeConfig:
                        "the mean of `samples` points spread evenly along it (cell centres); "
                        "(0, 0) is a point probe", (0.0, 0.0))
     samples: int = doc("points averaged across a sensor's face (extent ≠ 0)", 10)
-    quantity: ProbeQuantity = doc("what it measures: pressure (Shepard average of the water "
-                                  "particles within the kernel support)", "pressure")
+    quantity: ProbeQuantity = doc("what it measures: pressure, from the water particles within "
+                                  "the kernel support", "pressure")
+    interpolation: ProbeInterpolation = doc(
+        "how a point reads the water around it: shepard (Σ p_j W V_j / Σ W V_j, the mean of "
+        "the water within 2h; on a wall's face it reads the water about a spacing inside) or "
+        "linear (a first-order moving-least-squares fit, which reproduces a linear field and "
+        "so reads the value at the face itself; where the water around the point is too "
+        "sparse to fit a plane it falls back to shepard)", "shepard")
 
     def points(self) -> list[tuple[float, float]]:
         """The points the probe samples: its position, or the centres of `samples` equal

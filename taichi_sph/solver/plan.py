@@ -86,8 +86,9 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
     if has_probes and has_water:
-        passes.append(Pass("probes", "Shepard-averaged water pressure at the probe points "
-                           "(a sensor of finite size: the mean over points across its face)"))
+        passes.append(Pass("probes", "water pressure at the probe points, a Shepard average "
+                           "or a linear fit (a sensor of finite size: the mean over points "
+                           "across its face)"))
     return Plan(has_water=has_water, has_walls=has_walls, has_probes=has_probes,
                 density_diffusion=n.density_diffusion, laminar_viscosity=viscosity,
                 sound_speed=c0, limits=limits, passes=tuple(passes))

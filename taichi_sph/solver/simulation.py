@@ -36,6 +36,7 @@ _NO_FAILURE = 2**31 - 1
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
 PROBE_BLOCK = 256      # probe samples kept on the device between reads
+PROBE_FIT_MIN_DET = 1e-3  # a linear probe fits a plane only where det M ≥ this · M_00³
 HOLD_OFF_FACE = 0.4    # Δx: how far off a wall's face its tension may hold a particle
 
 
@@ -162,6 +163,10 @@ class Simulation:
             self.probe_counts = np.array([len(q) for q in points])
             self.probe_owner = np.repeat(np.arange(len(points)), self.probe_counts)
             self.probe_x = ti.Vector.field(2, real, shape=len(self.probe_owner))
+            self.probe_linear = ti.field(ti.i32, shape=len(self.probe_owner))
+            self.probe_linear.from_numpy(np.repeat(
+                np.array([p.interpolation == "linear" for p in cfg.probes], dtype=np.int32),
+                self.probe_counts))
             # Samples stay on the device until read in blocks: one read per step would
             # cost more than the sampling itself.
             self.probe_p = ti.field(real, shape=(PROBE_BLOCK, len(self.probe_owner)))
@@ -504,25 +509,40 @@ class Simulation:
 
     @ti.kernel
     def _sample_probes(self, n_probes: ti.i32, row: ti.i32):
-        """Shepard average of the water pressure within 2h of each probe point (every
-        point of a sensor of finite size)."""
+        """The water pressure at each probe point (every point of a sensor of finite size),
+        from the water within 2h: the Shepard average Σ p_j W_kj V_j / Σ W_kj V_j, or, for a
+        probe with ``interpolation = "linear"``, the constant term of the first-order
+        moving-least-squares fit of p around the point (weights W_kj V_j, moment matrix
+        M = Σ e_j e_jᵀ W_kj V_j with e_j = (1, (x_j - x_k)/h)), which reproduces a linear
+        field; where M is near singular (det M < PROBE_FIT_MIN_DET · M_00³: too little
+        water around the point to fit a plane) that point reads the Shepard average."""
         for k in range(n_probes):
             prm = self.params[None]
             xk = self.probe_x[k]
             cx, cy = self.grid.cell_coords(xk)
             weight_sum, pressure_sum = 0.0, 0.0
+            moments = ti.Matrix.zero(self.real, 3, 3)
+            weighted = ti.Vector.zero(self.real, 3)
             for dy in range(-self.grid.reach, self.grid.reach + 1):
                 begin, end = self.water.cells.row_range(cx, cy, dy)
                 for j in range(begin, end):
-                    r2 = (xk - self.water.x[j]).norm_sqr()
+                    x_jk = self.water.x[j] - xk
+                    r2 = x_jk.norm_sqr()
                     if r2 < self.support2:
                         rho_j = self.water.rho[j]
                         wt = self.w(ti.sqrt(r2), self.h) * self.water.mass[j] / rho_j
+                        p_j = fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0)
                         weight_sum += wt
-                        pressure_sum += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
+                        pressure_sum += p_j * wt
+                        e = ti.Vector([1.0, x_jk[0] / self.h, x_jk[1] / self.h], self.real)
+                        moments += wt * e.outer_product(e)
+                        weighted += wt * p_j * e
             p = 0.0
             if weight_sum > 0.0:
                 p = pressure_sum / weight_sum
+                if self.probe_linear[k] != 0:
+                    if moments.determinant() > PROBE_FIT_MIN_DET * moments[0, 0] ** 3:
+                        p = (moments.inverse() @ weighted)[0]
             self.probe_p[row, k] = p
 
     # ----------------------------------------------------------- read-out

@@ -1,6 +1,7 @@
 """Coarse physics of the water solver: still water stays still, the dam-break front
 runs like Martin & Moyce's, energy never grows, no particle is lost."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,6 +9,8 @@ import pytest
 from taichi_sph.config import load_config
 from taichi_sph.driver import run_case
 from taichi_sph.validation.cases import last_frame, read_csv
+
+REPO = Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.physics
 
@@ -244,3 +247,48 @@ def test_particle_shifting_takes_the_excess_off_the_water_next_to_the_wall(tmp_p
     assert excess["none"] > 0.2
     assert excess["sun2017"] < 0.5 * excess["none"]
 
+
+
+def test_a_linear_probe_reads_the_pressure_on_the_face_itself(tmp_path):
+    """Still water 0.5 m deep at H/Δx = 20. On the floor's face a Shepard probe reads the
+    water at its weights' centroid, about half a spacing above the face, so it is short of
+    the floor's pressure by ρg times that height. A linear (first-order MLS) probe reads
+    the face itself: the water's own pressure field, fitted against height and extrapolated
+    to y = 0, to within 1%. On the side wall the pressure varies only along the face, and
+    both read it."""
+    text = (REPO / "configs/checks/hydrostatic_tank.toml").read_text(encoding="utf-8")
+    for name, position, how in (("floor_shepard", "[0.5, 0.0]", "shepard"),
+                                ("floor_linear", "[0.5, 0.0]", "linear"),
+                                ("side_shepard", "[0.0, 0.25]", "shepard"),
+                                ("side_linear", "[0.0, 0.25]", "linear")):
+        text += (f'\n[[probes]]\nname = "{name}"\nposition = {position}\n'
+                 f'interpolation = "{how}"\n')
+    config = tmp_path / "tank_with_probes.toml"
+    config.write_text(text, encoding="utf-8")
+    dx = 0.025
+    cfg = load_config(config, [f"numerics.dx={dx}", "run.end_time=0.5",
+                               "run.output_interval=0.5"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    assert result.summary["status"] == "completed"
+    probes = read_csv(tmp_path / "run" / "probes.csv")
+    late = probes["time_s"] > 0.4                        # the last frame is at t = 0.5 s
+    read = {name: float(np.mean(probes[f"{name}_p_Pa"][late]))
+            for name in ("floor_shepard", "floor_linear", "side_shepard", "side_linear")}
+    frame = last_frame(tmp_path / "run")
+    x, p = frame["x"], frame["p"]
+    middle = np.abs(x[:, 0] - 0.5) < 0.2
+    slope, floor_p = np.polyfit(x[middle, 1], p[middle], 1)
+    rho_g = 1000.0 * 9.81
+    assert slope == pytest.approx(-rho_g, rel=0.03)
+    # the height a Shepard average on the floor reads: its weights' centroid above the face
+    r = np.hypot(x[:, 0] - 0.5, x[:, 1])
+    h = 1.2 * dx
+    q = r / h
+    w = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q)**3, 0.0))
+    w *= frame["mass"] / frame["rho"]
+    centroid = float(np.sum(w * x[:, 1]) / np.sum(w))
+    assert 0.3 * dx < centroid < dx
+    assert read["floor_linear"] == pytest.approx(floor_p, rel=0.01)
+    assert floor_p - read["floor_shepard"] == pytest.approx(-slope * centroid, rel=0.15)
+    for name in ("side_shepard", "side_linear"):
+        assert read[name] == pytest.approx(floor_p + slope * 0.25, rel=0.01)

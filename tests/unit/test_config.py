@@ -452,6 +452,13 @@ def test_validation_wall_and_render_keys_are_checked(key, value, phrase):
     assert info.value.key == key and phrase in str(info.value)
 
 
+def test_a_probe_interpolation_must_be_named():
+    with pytest.raises(ConfigError) as info:
+        load_config(REPO / "configs" / "dam_break.toml", ["probes.0.interpolation='mls'"])
+    assert "interpolation" in info.value.key
+    assert "one of 'shepard', 'linear'" in str(info.value) and "mls" in str(info.value)
+
+
 def test_a_sensor_of_finite_size_samples_the_centres_of_its_face():
     cfg = load_config(REPO / "configs" / "dam_break.toml")
     p1 = next(p for p in cfg.probes if p.name == "P1")
