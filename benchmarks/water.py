@@ -14,10 +14,10 @@ git), and tables wall time, particle-steps per second and the error against the 
   without shifting);
 - the spread of the dam break's metrics when only the time step changes (Courant number
   0.24 and 0.26 beside the default 0.25), for the default walls, for ghosts sampled at
-  their own position and with particle shifting: what a single run's error can be
-  trusted to.
+  their own position, with particle shifting, and with shifting and linear probes: what a
+  single run's error can be trusted to.
 
-    python benchmarks/water.py            # everything (about 35 min on 2 cores)
+    python benchmarks/water.py            # everything (about 45 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
     python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
@@ -66,7 +66,8 @@ OPTIONS = {GHOST_POSITION: ["numerics.ghost_sampling=ghost_position"],
 # Its violent phase is chaotic, so a change of dt alone moves the splash, and with it P1.
 SPREAD_CFL = (0.24, 0.26)
 SPREAD_OF = {"default walls": [], GHOST_POSITION: OPTIONS[GHOST_POSITION],
-             SHIFTING: OPTIONS[SHIFTING]}
+             SHIFTING: OPTIONS[SHIFTING],
+             "particle shifting, linear probes": OPTIONS["particle shifting, linear probes"]}
 
 
 def _dam_break_label(n: int, of: str = "default walls", cfl: float | None = None) -> str:
