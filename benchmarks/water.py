@@ -9,7 +9,8 @@ git), and tables wall time, particle-steps per second and the error against the 
 - the hydrostatic tank at H/Δx = 40 for t·sqrt(g/H) = 20 (the issue's acceptance);
 - the dam break at H/Δx = 80 with the other laminar-viscosity form, for its cost, and at
   H/Δx = 20, 40, 80 with ghosts sampling the water at their own position, with the capped
-  wall gradient, with walls that only push, with particle shifting (Sun et al. 2017), and
+  wall gradient, with walls that only push, with particle shifting (Sun et al. 2017, and
+  without its anti-clustering term, R = 0), and
   with P1 and P2 read by a linear fit at the face instead of a Shepard average (with and
   without shifting);
 - the spread of the dam break's metrics when only the time step changes (Courant number
@@ -17,7 +18,7 @@ git), and tables wall time, particle-steps per second and the error against the 
   their own position, with particle shifting, and with shifting and linear probes: what a
   single run's error can be trusted to.
 
-    python benchmarks/water.py            # everything (about 45 min on 2 cores)
+    python benchmarks/water.py            # everything (about 50 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
     python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
@@ -54,11 +55,14 @@ MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
 # The options run as ladders of their own, each beside the default's.
 GHOST_POSITION = "ghosts at their own position"
 SHIFTING = "particle shifting"
+SHIFTING_R0 = "particle shifting with R = 0"
 LINEAR_PROBES = ["probes.0.interpolation=linear", "probes.1.interpolation=linear"]
 OPTIONS = {GHOST_POSITION: ["numerics.ghost_sampling=ghost_position"],
            "capped wall gradient": ["numerics.wall_gradient=capped"],
            "walls push only": ["numerics.wall_tension=push_only"],
            SHIFTING: ["numerics.particle_shifting=sun2017"],
+           SHIFTING_R0: ["numerics.particle_shifting=sun2017",
+                         "numerics.shifting_anti_clustering=0.0"],
            "linear probes": LINEAR_PROBES,
            "particle shifting, linear probes": ["numerics.particle_shifting=sun2017",
                                                 *LINEAR_PROBES]}
@@ -66,7 +70,7 @@ OPTIONS = {GHOST_POSITION: ["numerics.ghost_sampling=ghost_position"],
 # Its violent phase is chaotic, so a change of dt alone moves the splash, and with it P1.
 SPREAD_CFL = (0.24, 0.26)
 SPREAD_OF = {"default walls": [], GHOST_POSITION: OPTIONS[GHOST_POSITION],
-             SHIFTING: OPTIONS[SHIFTING],
+             SHIFTING: OPTIONS[SHIFTING], SHIFTING_R0: OPTIONS[SHIFTING_R0],
              "particle shifting, linear probes": OPTIONS["particle shifting, linear probes"]}
 
 

@@ -239,6 +239,10 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
         v = getattr(n, name)
         _require(0 < v <= 1.0, f"numerics.{name}", v, "a coefficient in (0, 1]", source)
     _require(n.delta >= 0, "numerics.delta", n.delta, "δ ≥ 0 (0.1 in the paper)", source)
+    _require(0 <= n.shifting_coefficient <= 20, "numerics.shifting_coefficient",
+             n.shifting_coefficient, "A in [0, 20] (Sun et al. 2017: 4)", source)
+    _require(0 <= n.shifting_anti_clustering <= 1, "numerics.shifting_anti_clustering",
+             n.shifting_anti_clustering, "R in [0, 1] (Sun et al. 2017: 0.2)", source)
     _require(math.hypot(*n.gravity) < 1e3, "numerics.gravity", n.gravity,
              "a body force below 1000 m/s²", source)
 

@@ -130,6 +130,13 @@ class NumericsConfig:
         "free surface; velocity and density are not changed). Without it the column of water "
         "next to a wall under a turning flow drifts off the ghost lattice and reads high (the "
         "dam break's P1 plateau +28%); see benchmarks/RESULTS.md", "none")
+    shifting_coefficient: float = doc(
+        "A of the particle shift δr = -A h U_max dt Σ[...] (Sun et al. 2017's CFL·Ma·(2h)² "
+        "is A = 4); with particle_shifting only", 4.0)
+    shifting_anti_clustering: float = doc(
+        "R of the shift's anti-clustering factor 1 + R (W_ij/W(Δx))^4 (Sun et al. 2017: 0.2; "
+        "0 leaves the plain concentration gradient, with which the dam break's energy never "
+        "rises: benchmarks/RESULTS.md); with particle_shifting only", 0.2)
     laminar_viscosity: LaminarViscosity = doc(
         "laminar viscosity of E10–E11: morris1997 (Morris et al. 1997's pairwise form of "
         "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "

@@ -4,8 +4,9 @@ concentration, so that they stay evenly spread; velocity and density are left as
 
     δr_i = -A h U_max dt Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j,
 
-with A = 4, R = 0.2 and n = 4. Sun et al. write the factor as CFL·Ma·(2h)², which is
-4 h U_max dt for dt = CFL h / c0 and Ma = U_max / c0. The sum runs over water and ghosts,
+with A = 4, R = 0.2 and n = 4 (``numerics.shifting_coefficient`` and
+``numerics.shifting_anti_clustering`` set A and R). Sun et al. write the factor as
+CFL·Ma·(2h)², which is 4 h U_max dt for dt = CFL h / c0 and Ma = U_max / c0. The sum runs over water and ghosts,
 so that a wall counts as full and the water next to it is spread as evenly as inside.
 
 Near a free surface the sum would push particles out of the water, so only the tangential
@@ -24,19 +25,17 @@ record as it was.)
 
 import taichi as ti
 
-SHIFT_COEFFICIENT = 4.0      # A: CFL·Ma·(2h)² = 4 h U_max dt
-ANTI_CLUSTERING_R = 0.2      # R of Sun et al. 2017: a stronger push between close pairs
-ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017
+ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017 (A and R are run-time parameters)
 LAMBDA_INTERIOR = 0.95       # smallest eigenvalue of B_i at or above which it is inside
 LAMBDA_SPLASH = 0.4          # below it, spray or a thin splash: no shift
 MAX_SHIFT = 0.05             # Δx: the largest shift in one step (a guard; rarely reached)
 
 
 @ti.func
-def concentration_gradient_term(w_ij, w_dx, volume_j, grad_w):
-    """One pair of Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j."""
+def concentration_gradient_term(w_ij, w_dx, volume_j, grad_w, anti_clustering):
+    """One pair of Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j, R = ``anti_clustering``."""
     q = w_ij / w_dx
-    return volume_j * (1.0 + ANTI_CLUSTERING_R * q ** ANTI_CLUSTERING_N) * grad_w
+    return volume_j * (1.0 + anti_clustering * q ** ANTI_CLUSTERING_N) * grad_w
 
 
 @ti.func

@@ -97,6 +97,9 @@ class Simulation:
         self.wall_diffusion = self.use_diffusion and cfg.numerics.wall_density_diffusion
         self.viscosity = plan.laminar_viscosity
         self.shifting = cfg.numerics.particle_shifting == "sun2017"
+        # compiled in: as run-time parameters they cost 50% of the step at H/Δx = 80
+        self.shift_a = float(cfg.numerics.shifting_coefficient)
+        self.shift_r = float(cfg.numerics.shifting_anti_clustering)
         self.dx = cfg.numerics.dx
 
         water = cfg.materials.water
@@ -369,7 +372,7 @@ class Simulation:
                                 prm.mu, rho_i, rho_j, mass_j, v_ij, x_ij, r2, self.h, grad_w)
                         if ti.static(self.shifting):
                             grad_c += shifting.concentration_gradient_term(
-                                self.w(r, self.h), w_dx, volume_j, grad_w)
+                                self.w(r, self.h), w_dx, volume_j, grad_w, self.shift_r)
                             kernel_gradient_sum += volume_j * grad_w
                             renormalisation += shifting.renormalisation_term(volume_j, x_ij,
                                                                              grad_w)
@@ -427,7 +430,7 @@ class Simulation:
                                 grad_w_ig = self._grad_w(x_ig, r)
                                 volume_g = mass_g / rho_g
                                 grad_c += shifting.concentration_gradient_term(
-                                    self.w(r, self.h), w_dx, volume_g, grad_w_ig)
+                                    self.w(r, self.h), w_dx, volume_g, grad_w_ig, self.shift_r)
                                 kernel_gradient_sum += volume_g * grad_w_ig
                                 renormalisation += shifting.renormalisation_term(
                                     volume_g, x_ig, grad_w_ig)
@@ -471,7 +474,7 @@ class Simulation:
             dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
         dt = ti.min(dt, prm.dt_viscous)
         kick = 0.5 * (self.dt_prev[None] + dt)
-        shift_scale = shifting.SHIFT_COEFFICIENT * ti.sqrt(self.max_speed2[None]) * dt
+        shift_scale = self.shift_a * ti.sqrt(self.max_speed2[None]) * dt
         max_shift = shifting.MAX_SHIFT * self.dx
         self.dt[None] = dt
         self.dt_prev[None] = dt

@@ -85,6 +85,22 @@ def test_dam_break_energy_never_grows_and_no_particle_is_lost(tmp_path):
     assert energy["n_water_min"] == energy["n_water_max"] == 800
 
 
+def test_particle_shifting_without_anti_clustering_keeps_the_dam_break_energy_falling(tmp_path):
+    """With particle shifting at Sun et al.'s R = 0.2 the coarse dam break's energy rises
+    by 3e-5 E0 between two samples early in the collapse (shifting moves particles without
+    work); with R = 0 it never rises, neither above E0 nor between samples."""
+    cfg = load_config("configs/dam_break.toml",
+                      ["numerics.dx=0.03", "run.output_interval=0.875",
+                       "numerics.particle_shifting=sun2017",
+                       "numerics.shifting_anti_clustering=0.0"])
+    result = run_case(cfg, tmp_path / "run", progress=False)
+    energy = result.summary["metrics"]["energy"]
+    assert result.summary["status"] == "completed"
+    assert energy["largest_step_rise_over_initial"] <= 0.0
+    assert energy["largest_rise_over_initial"] <= 0.0
+    assert energy["n_water_min"] == energy["n_water_max"] == 800
+
+
 def test_ghosts_sampled_at_their_own_position_keep_the_dam_break_energy_below_its_start(
         tmp_path):
     """The other ghost sampling (E30 around the ghost itself, kernel-gradient normal): the

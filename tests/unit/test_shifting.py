@@ -34,7 +34,7 @@ def _direction(ti, neighbours, at=(0.0, 0.0)):
             if 1e-9 < r < 2.0 * H:
                 grad_w = x_ij * (dw(r, H) / r)
                 grad_c += shifting.concentration_gradient_term(w(r, H), w(DX, H), DX * DX,
-                                                               grad_w)
+                                                               grad_w, 0.2)
                 kgs += DX * DX * grad_w
                 b += shifting.renormalisation_term(DX * DX, x_ij, grad_w)
         out[None] = shifting.shift_direction(grad_c, b, kgs, H)
