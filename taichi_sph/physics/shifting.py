@@ -5,9 +5,12 @@ concentration, so that they stay evenly spread; velocity and density are left as
     δr_i = -A h U_max dt Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j,
 
 with A = 4, R = 0.2 and n = 4 (``numerics.shifting_coefficient`` and
-``numerics.shifting_anti_clustering`` set A and R). Sun et al. write the factor as
-CFL·Ma·(2h)², which is 4 h U_max dt for dt = CFL h / c0 and Ma = U_max / c0. The sum runs over water and ghosts,
-so that a wall counts as full and the water next to it is spread as evenly as inside.
+``numerics.shifting_anti_clustering`` set A and R, compiled into the kernels). Sun et al.
+write the factor as CFL·Ma·(2h)², which is 4 h U_max dt for dt = CFL h / c0 and
+Ma = U_max / c0. The sum runs over water and ghosts, so that a wall counts as full and the
+water next to it is spread as evenly as inside. Shifting moves particles without work: with
+R = 0.2 the dam break's energy rises by up to 3e-5 E0 between samples early in the
+collapse; with R = 0 it never rises (benchmarks/RESULTS.md).
 
 Near a free surface the sum would push particles out of the water, so only the tangential
 part of δr is kept there. The surface is found from the renormalisation matrix
@@ -25,7 +28,7 @@ record as it was.)
 
 import taichi as ti
 
-ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017 (A and R are run-time parameters)
+ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017 (A and R come from the config)
 LAMBDA_INTERIOR = 0.95       # smallest eigenvalue of B_i at or above which it is inside
 LAMBDA_SPLASH = 0.4          # below it, spray or a thin splash: no shift
 MAX_SHIFT = 0.05             # Δx: the largest shift in one step (a guard; rarely reached)
