@@ -212,7 +212,8 @@ class ProbeConfig:
                                   "the kernel support", "pressure")
     interpolation: ProbeInterpolation = doc(
         "how a point reads the water around it: shepard (Σ p_j W V_j / Σ W V_j, the mean of "
-        "the water within 2h; on a wall's face it reads the water about a spacing inside) or "
+        "the water within 2h; on a wall's face it reads the water about half a spacing "
+        "inside) or "
         "linear (a first-order moving-least-squares fit, which reproduces a linear field and "
         "so reads the value at the face itself; where the water around the point is too "
         "sparse to fit a plane it falls back to shepard)", "shepard")

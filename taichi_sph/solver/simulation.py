@@ -518,12 +518,12 @@ class Simulation:
         moving-least-squares fit of p around the point (weights W_kj V_j, moment matrix
         M = Σ e_j e_jᵀ W_kj V_j with e_j = (1, (x_j - x_k)/h)), which reproduces a linear
         field; where M is near singular (det M < PROBE_FIT_MIN_DET · M_00³: too little
-        water around the point to fit a plane) that point reads the Shepard average."""
+        water around the point to fit a plane) that point reads the Shepard average. The
+        Shepard sums are the fit's first row: Σ W V = M_00 and Σ p W V = (Σ p e W V)_0."""
         for k in range(n_probes):
             prm = self.params[None]
             xk = self.probe_x[k]
             cx, cy = self.grid.cell_coords(xk)
-            weight_sum, pressure_sum = 0.0, 0.0
             moments = ti.Matrix.zero(self.real, 3, 3)
             weighted = ti.Vector.zero(self.real, 3)
             for dy in range(-self.grid.reach, self.grid.reach + 1):
@@ -535,14 +535,12 @@ class Simulation:
                         rho_j = self.water.rho[j]
                         wt = self.w(ti.sqrt(r2), self.h) * self.water.mass[j] / rho_j
                         p_j = fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0)
-                        weight_sum += wt
-                        pressure_sum += p_j * wt
                         e = ti.Vector([1.0, x_jk[0] / self.h, x_jk[1] / self.h], self.real)
                         moments += wt * e.outer_product(e)
                         weighted += wt * p_j * e
             p = 0.0
-            if weight_sum > 0.0:
-                p = pressure_sum / weight_sum
+            if moments[0, 0] > 0.0:
+                p = weighted[0] / moments[0, 0]
                 if self.probe_linear[k] != 0:
                     if moments.determinant() > PROBE_FIT_MIN_DET * moments[0, 0] ** 3:
                         p = (moments.inverse() @ weighted)[0]
