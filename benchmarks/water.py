@@ -19,7 +19,7 @@ git), and tables wall time, particle-steps per second and the error against the 
   single run's error can be trusted to.
 
     python benchmarks/water.py            # everything (about 50 min on 2 cores)
-    python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 3 min)
+    python benchmarks/water.py --quick    # H/Δx = 20, 40 only (about 6 min)
     python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
     python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
                                                        # the text, keep the others
