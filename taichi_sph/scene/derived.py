@@ -1,4 +1,5 @@
-"""Constants derived from a config: h, the sound speed of E9 and the time-step limits.
+"""Constants derived from a config: h, the sound speeds (E9, E25), the soil's moduli and
+Drucker–Prager constants (E15–E16, E27), and the time-step limits.
 
 Pure Python, shared by ``taichi-sph check`` (which must not start Taichi), the scene
 builder (hydrostatic densities need c_f0) and the solver.
@@ -81,3 +82,37 @@ def time_step_limits(cfg: SceneConfig, sound_speed: float) -> TimeStepLimits:
     g = gravity_magnitude(cfg)
     body_force = n.force_cfl * math.sqrt(h / g) if g > 0 else math.inf
     return TimeStepLimits(acoustic, viscous, body_force)
+
+
+@dataclass(frozen=True)
+class SoilConstants:
+    """What the soil's equations need, derived from ``materials.soil``."""
+    density: float              # ρ_s, kg/m³
+    shear_modulus: float        # G = E / (2(1+ν)), Pa
+    bulk_modulus: float         # K = E / (3(1-2ν)), Pa
+    alpha_phi: float            # E15: tan φ / sqrt(9 + 12 tan²φ)
+    k_c: float                  # E16: 3 c / sqrt(9 + 12 tan²φ), Pa
+    sin_psi: float              # sin of the dilatancy angle ψ (E17)
+    k0: float                   # lateral ratio of the geostatic state (E27 or ν/(1-ν))
+    sound_speed: float          # E25: c_s0 = sqrt(E/ρ), m/s (the stress diffusion's)
+    p_wave_speed: float         # sqrt((K + 4G/3)/ρ) ≥ c_s0, m/s (the time step's)
+
+
+def soil_constants(cfg: SceneConfig) -> SoilConstants:
+    """G, K, the plane-strain Drucker–Prager constants (E15–E16), K0 and the sound speeds
+    of ``materials.soil``. The time step honours the P-wave speed sqrt((K + 4G/3)/ρ) rather
+    than E25's sqrt(E/ρ): it is the fastest signal the elastic soil carries (16% faster at
+    ν = 0.3, and without bound as ν → 0.5), so that no choice of ν outruns E33."""
+    soil = cfg.materials.soil
+    e, nu = soil.youngs_modulus, soil.poisson_ratio
+    g = e / (2.0 * (1.0 + nu))
+    k = e / (3.0 * (1.0 - 2.0 * nu))
+    tan_phi = math.tan(math.radians(soil.friction_angle))
+    root = math.sqrt(9.0 + 12.0 * tan_phi * tan_phi)
+    k0 = (1.0 - math.sin(math.radians(soil.friction_angle)) if soil.at_rest_ratio == "jaky"
+          else nu / (1.0 - nu))
+    return SoilConstants(density=soil.density, shear_modulus=g, bulk_modulus=k,
+                         alpha_phi=tan_phi / root, k_c=3.0 * soil.cohesion / root,
+                         sin_psi=math.sin(math.radians(soil.dilatancy_angle)), k0=k0,
+                         sound_speed=math.sqrt(e / soil.density),
+                         p_wave_speed=math.sqrt((k + 4.0 * g / 3.0) / soil.density))
