@@ -112,7 +112,8 @@ def _default_out(cfg) -> Path:
 def _print_check(info: dict) -> None:
     c = info["counts"]
     print(f"case            {info['case']}")
-    print(f"particles       water {c['water']}, walls {c['walls']}")
+    print("particles       " + ", ".join(f"{k} {v}" for k, v in c.items()
+                                          if v or k == "walls"))
     print(f"spacing         dx = {info['dx']:g} m, h = {info['h']:g} m, "
           f"support 2h = {info['support_radius']:g} m, kernel {info['kernel']}")
     if "sound_speed" in info:
@@ -122,6 +123,13 @@ def _print_check(info: dict) -> None:
               f"{s['e9_minimum']:.4g} m/s with u_max = {s['u_max']:.3g} m/s)")
         if s["value"] < s["e9_minimum"]:
             print("                warning: below the E9 minimum, density errors may exceed 1%")
+    if "soil" in info:
+        k = info["soil"]
+        print(f"soil            G = {k['shear_modulus']:.4g} Pa, K = {k['bulk_modulus']:.4g} Pa, "
+              f"Drucker–Prager α_φ = {k['alpha_phi']:.4g}, k_c = {k['k_c']:.4g} Pa (E15–E16), "
+              f"K0 = {k['k0']:.4g}")
+        print(f"                c_s0 = sqrt(E/ρ) = {k['sound_speed']:.4g} m/s (E25, stress "
+              f"diffusion), P-wave speed {k['p_wave_speed']:.4g} m/s (the time step's)")
     lim = info["time_step_limits"]
     print("time step       " + ", ".join(f"{k} {v:.4g} s" for k, v in lim.items()
                                          if k != "chosen"))

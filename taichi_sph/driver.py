@@ -8,6 +8,7 @@ written before is lost.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import platform
 import time
@@ -58,6 +59,8 @@ def describe(cfg: SceneConfig):
            "time_step_limits": plan.limits.as_dict(),
            "estimated_steps": math.ceil(cfg.run.end_time / plan.limits.chosen),
            "passes": [str(p) for p in plan.passes]}
+    if plan.soil is not None:
+        out["soil"] = dataclasses.asdict(plan.soil)
     if plan.sound_speed is not None:
         c = plan.sound_speed
         out["sound_speed"] = {"value": c.value, "e9_minimum": c.e9_minimum, "u_max": c.u_max,
@@ -86,18 +89,18 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     if scene.wall_x.shape[0]:
         folder.write_walls(scene.wall_x)
 
-    water = cfg.materials.water
-    n_water = scene.counts["water"]
+    phase = "soil" if plan.has_soil else "water"     # one phase per scene, until coupling
+    n_particles = scene.counts[phase]
     wall_start = time.perf_counter()
     sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
 
     probes = folder.csv("probes.csv", ["time_s"] + [f"{p}_p_Pa" for p in sim.probe_names]) \
         if plan.has_probes else None
     series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
-                                       "total_J", "front_x_m", "max_speed_m_s", "n_water"])
+                                       "total_J", "front_x_m", "max_speed_m_s", f"n_{phase}"])
     frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
     series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
-    bar = Progress(cfg.run.end_time, n_water, enabled=progress)
+    bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
     live = None
     if video:
         from .render import LiveVideo
@@ -120,17 +123,16 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         want_frame = frame_clock is not None and frame_clock.due(t, force=final)
         want_video = live is not None and video_clock.due(t, force=final)
         if want_series or want_frame or want_video:
-            state = sim.water_state()
+            state = _state(sim, phase)
             if want_video:
-                live.add(t, "water", _frame_arrays(state))
+                live.add(t, phase, _frame_arrays(state, phase))
             if want_series:
-                e = diagnostics.water_energy(state, cfg.numerics.gravity, water.density,
-                                             plan.sound_speed.value)
+                e = _energy(cfg, plan, phase, state)
                 series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
                               diagnostics.front_position(state["x"], cfg.numerics.dx),
-                              diagnostics.max_speed(state["v"]), n_water])
+                              diagnostics.max_speed(state["v"]), n_particles])
             if want_frame:
-                folder.write_frame(t, "water", _frame_arrays(state))
+                folder.write_frame(t, phase, _frame_arrays(state, phase))
 
     status, message, failure = "completed", "", None
     compile_s = run_s = 0.0
@@ -163,10 +165,10 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         steps_timed = max(sim.steps - 1, 0)
         status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
         message, failure = str(err) or "interrupted by the user", err
-        last = _frame_arrays(sim.water_state())
-        folder.write_frame(sim.time, "water", last, suffix=f"_{status}")
+        last = _frame_arrays(_state(sim, phase), phase)
+        folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
         if live is not None:
-            live.add(sim.time, "water", last)
+            live.add(sim.time, phase, last)
     finally:
         bar.close()
         video_info = live.close() if live is not None else None
@@ -182,7 +184,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         # no rate (it is the renderer's cost, not the solver's).
         "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
                         "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
-        "particle_steps_per_s": n_water * steps_timed / run_s if run_s > 0 else None,
+        "particle_steps_per_s": n_particles * steps_timed / run_s if run_s > 0 else None,
         "mean_dt_s": sim.time / sim.steps if sim.steps else None,
         "frames": folder.frame_count, "backend": run_info["backend"],
         "taichi_version": backend["taichi_version"], "metrics": {},
@@ -201,9 +203,26 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     return RunResult(folder.path, summary)
 
 
-def _frame_arrays(state: dict) -> dict:
-    return {"x": state["x"], "v": state["v"], "rho": state["rho"], "p": state["p"],
-            "mass": state["mass"]}
+def _state(sim, phase: str) -> dict:
+    return sim.soil_state() if phase == "soil" else sim.water_state()
+
+
+def _energy(cfg: SceneConfig, plan, phase: str, state: dict) -> dict:
+    if phase == "soil":
+        return diagnostics.soil_energy(state, cfg.numerics.gravity, plan.soil.shear_modulus,
+                                       plan.soil.bulk_modulus)
+    return diagnostics.water_energy(state, cfg.numerics.gravity, cfg.materials.water.density,
+                                    plan.sound_speed.value)
+
+
+# What a frame keeps of each phase (npz and VTK; the renderer reads these names).
+FRAME_FIELDS = {"water": ("x", "v", "rho", "p", "mass"),
+                "soil": ("x", "v", "rho", "mass", "sigma", "sigma_zz", "mean_stress",
+                         "sqrt_j2", "plastic_strain", "displacement")}
+
+
+def _frame_arrays(state: dict, phase: str = "water") -> dict:
+    return {k: state[k] for k in FRAME_FIELDS[phase]}
 
 
 def _cpu_count() -> int:

@@ -289,6 +289,9 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
             v = getattr(w, name)
             _require(v >= 0, f"materials.water.{name}", v, "a coefficient ≥ 0", source)
 
+    _check_soil(cfg, phases, source)
+    _require(n.zeta >= 0, "numerics.zeta", n.zeta, "ζ ≥ 0 (0.1 in the paper)", source)
+
     dom = cfg.domain
     _require(_box_ok(dom.min, dom.max), "domain.max", dom.max,
              f"a corner above and right of domain.min = {list(dom.min)}", source)
@@ -350,6 +353,38 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     _check_render(cfg, source)
 
 
+def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
+    s = cfg.materials.soil
+    if "soil" in phases:
+        _require(s is not None, "materials.soil", None,
+                 "a [materials.soil] table: the scene has soil bodies", source)
+        _require("water" not in phases, "bodies", sorted(phases),
+                 "bodies of one phase: water and soil together need the fluid–soil coupling "
+                 "(E28–E29), which is not built yet", source)
+        _require(not cfg.probes, "probes", [p.name for p in cfg.probes],
+                 "no probes: they read water pressure, and this scene has no water", source)
+    if s is None:
+        return
+    key = "materials.soil"
+    _require(s.density > 0, f"{key}.density", s.density, "a density > 0 in kg/m³", source)
+    _require(s.youngs_modulus > 0, f"{key}.youngs_modulus", s.youngs_modulus,
+             "a Young's modulus > 0 in Pa", source)
+    _require(0 <= s.poisson_ratio < 0.5, f"{key}.poisson_ratio", s.poisson_ratio,
+             "a Poisson's ratio in [0, 0.5) (at 0.5 the bulk modulus is infinite)", source)
+    _require(0 <= s.friction_angle < 90, f"{key}.friction_angle", s.friction_angle,
+             "a friction angle in degrees, in [0, 90)", source)
+    _require(s.cohesion >= 0, f"{key}.cohesion", s.cohesion, "a cohesion ≥ 0 in Pa", source)
+    _require(s.friction_angle > 0 or s.cohesion > 0, f"{key}.cohesion", s.cohesion,
+             "a cohesion > 0 when friction_angle = 0: with neither the soil has no strength",
+             source)
+    _require(0 <= s.dilatancy_angle <= s.friction_angle, f"{key}.dilatancy_angle",
+             s.dilatancy_angle, f"an angle in degrees in [0, friction_angle = {s.friction_angle}]",
+             source)
+    for name in ("artificial_alpha", "artificial_beta"):
+        v = getattr(s, name)
+        _require(v >= 0, f"{key}.{name}", v, "a coefficient ≥ 0", source)
+
+
 def _check_render(cfg: SceneConfig, source) -> None:
     v = cfg.render
     _require(16 <= v.width <= 8192, "render.width", v.width, "a width of 16 to 8192 px", source)
@@ -397,6 +432,31 @@ def _check_validation(cfg: SceneConfig, source) -> None:
                  v.front.gate_time_shift_T, "a delay ≥ 0 in units of sqrt(a/2g)", source)
         for i, ref in enumerate(v.front.references):
             _check_reference(ref, f"validation.front.references[{i}]", source, reference_path)
+    phases = {b.phase for b in cfg.bodies}
+    if v.geostatic is not None:
+        g = v.geostatic
+        _require("soil" in phases, "validation.geostatic", "(table)",
+                 "a scene with soil bodies", source)
+        _require(g.depth > 0, "validation.geostatic.depth", g.depth, "a layer thickness > 0 in m",
+                 source)
+        _require(g.wall_margin >= 0, "validation.geostatic.wall_margin", g.wall_margin,
+                 "a distance ≥ 0 in m", source)
+        _require(g.skip_top_layers >= 0, "validation.geostatic.skip_top_layers",
+                 g.skip_top_layers, "an integer ≥ 0", source)
+    for name in ("hydrostatic", "geostatic", "soil_collapse"):
+        if getattr(v, name) is not None:
+            _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,
+                     f"an interval > 0: validation.{name} reads the run's final frame", source)
+    if v.soil_collapse is not None:
+        sc = v.soil_collapse
+        _require("soil" in phases, "validation.soil_collapse", "(table)",
+                 "a scene with soil bodies", source)
+        _check_reference(sc.surface, "validation.soil_collapse.surface", source, reference_path)
+        _check_reference(sc.failure_line, "validation.soil_collapse.failure_line", source,
+                         reference_path)
+        _require(sc.plastic_strain_threshold > 0,
+                 "validation.soil_collapse.plastic_strain_threshold",
+                 sc.plastic_strain_threshold, "a plastic strain > 0", source)
     if v.hydrostatic is not None:
         _require(v.hydrostatic.depth > 0, "validation.hydrostatic.depth", v.hydrostatic.depth,
                  "a water depth > 0 in m", source)

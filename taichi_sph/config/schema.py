@@ -23,7 +23,7 @@ DensityDiffusion = Literal["none", "molteni2009", "fourtakas2019"]
 LaminarViscosity = Literal["none", "newtonian_stress", "morris1997"]
 Arch = Literal["cpu", "cuda", "vulkan", "auto"]
 Precision = Literal["f32", "f64"]
-Phase = Literal["water"]
+Phase = Literal["water", "soil"]
 GhostSampling = Literal["ghost_position", "mirror_point"]
 WallNormal = Literal["kernel_gradient", "geometric"]
 WallGradient = Literal["kernel", "capped"]
@@ -31,6 +31,8 @@ WallTension = Literal["push_only", "hold_off_face"]
 ParticleShifting = Literal["none", "sun2017"]
 WallContinuity = Literal["standard", "renormalised"]
 ProbeQuantity = Literal["pressure", "wall_force"]
+StressDiffusion = Literal["none", "feng2021"]
+AtRestRatio = Literal["jaky", "elastic"]
 ProbeInterpolation = Literal["shepard", "linear"]
 RenderBackend = Literal["auto", "ggui", "headless"]
 ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
@@ -155,6 +157,11 @@ class NumericsConfig:
         "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "
         "velocity gradient, as E10–E11 write it: one more neighbour pass, about 35% slower), "
         "or none", "morris1997")
+    stress_diffusion: StressDiffusion = doc(
+        "stress diffusion in the soil (E24–E26, Feng et al. 2021): feng2021 (the paper's: "
+        "diffuses each particle's stress towards its soil neighbours', less the geostatic "
+        "difference, so a settled layer is left alone) or none", "feng2021")
+    zeta: float = doc("ζ of the stress diffusion term E24 (the paper: 0.1)", 0.1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -173,8 +180,29 @@ class WaterConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class SoilConfig:
+    density: float = doc("initial density ρ_s, kg/m³", required=True)
+    youngs_modulus: float = doc("Young's modulus E, Pa", required=True)
+    poisson_ratio: float = doc("Poisson's ratio ν (G = E/(2(1+ν)), K = E/(3(1-2ν)))",
+                               required=True)
+    friction_angle: float = doc("internal friction angle φ, degrees (E15–E16)", required=True)
+    cohesion: float = doc("cohesion c, Pa (E15–E16)", required=True)
+    dilatancy_angle: float = doc("dilatancy angle ψ of the plastic potential E17, degrees "
+                                 "(0 in the paper's cases)", 0.0)
+    at_rest_ratio: AtRestRatio = doc(
+        "lateral stress ratio K0 of the geostatic state (initial stress and the stress "
+        "diffusion's E26): jaky (E27, K0 = 1 - sin φ) or elastic (ν/(1-ν), the confined "
+        "elastic column)", "jaky")
+    artificial_alpha: float = doc("Monaghan artificial viscosity α_Π of the soil (E3–E6, "
+                                  "with the soil's sound speed)", 0.1)
+    artificial_beta: float = doc("Monaghan artificial viscosity β_Π of the soil (E3–E6)", 0.1)
+
+
+@dataclass(frozen=True, kw_only=True)
 class MaterialsConfig:
     water: WaterConfig | None = doc("weakly compressible water (linear EOS, E8)", None)
+    soil: SoilConfig | None = doc("elastic–perfectly plastic Drucker–Prager soil (E14–E22)",
+                                  None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -204,12 +232,14 @@ class WallConfig:
 @dataclass(frozen=True, kw_only=True)
 class BodyConfig:
     name: str = doc("name of the body", required=True)
-    phase: Phase = doc("material phase of its particles: water", required=True)
+    phase: Phase = doc("material phase of its particles: water or soil", required=True)
     min: Vec2 = doc("lower-left corner of the rectangular body, m", required=True)
     max: Vec2 = doc("upper-right corner of the rectangular body, m", required=True)
     velocity: Vec2 = doc("initial velocity, m/s", (0.0, 0.0))
-    hydrostatic: bool = doc("start with hydrostatic pressure and the density the EOS gives for it",
-                            True)
+    hydrostatic: bool = doc(
+        "start at rest under gravity: water with hydrostatic pressure and the density the EOS "
+        "gives for it; soil with the geostatic stress σ_yy = -ρ g (depth), σ_xx = σ_zz = "
+        "K0 σ_yy (materials.soil.at_rest_ratio)", True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,6 +306,27 @@ class HydrostaticCheck:
 
 
 @dataclass(frozen=True, kw_only=True)
+class GeostaticCheck:
+    depth: float = doc("thickness H of the settled soil layer, m", required=True)
+    wall_margin: float = doc("particles closer than this to a side wall are left out of the "
+                             "stress comparison, m (0: three spacings)", 0.0)
+    skip_top_layers: int = doc("particle layers below the surface left out of the stress "
+                               "comparison (where -ρ g depth is near 0)", 3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SoilCollapseReference:
+    surface: str = doc("final free surface (x, y), a path inside taichi_sph/reference/",
+                       required=True)
+    failure_line: str = doc("boundary of the non-deforming wedge (x, y), a path inside "
+                            "taichi_sph/reference/", required=True)
+    origin_x: float = doc("x of the back wall the column stands against, m", 0.0)
+    plastic_strain_threshold: float = doc(
+        "accumulated plastic strain above which a particle counts as having yielded (the "
+        "failure line bounds the particles at or below it)", 0.01)
+
+
+@dataclass(frozen=True, kw_only=True)
 class ValidationConfig:
     reference_height: float = doc(
         "length H of the normalisation T = t·sqrt(g/H), P = p/(ρ g H), m", 0.0)
@@ -287,6 +338,10 @@ class ValidationConfig:
                                              factory=tuple)
     front: FrontReference | None = doc("front position compared with Martin & Moyce", None)
     hydrostatic: HydrostaticCheck | None = doc("still-water checks (speed, pressure vs ρgh)", None)
+    geostatic: GeostaticCheck | None = doc("settled-soil checks (speed, σ_yy vs -ρ g depth, "
+                                           "lateral stress ratio)", None)
+    soil_collapse: SoilCollapseReference | None = doc(
+        "final surface, run-out toe and failure line compared with Bui et al. 2008", None)
 
 
 @dataclass(frozen=True, kw_only=True)

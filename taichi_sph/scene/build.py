@@ -1,9 +1,10 @@
-"""Build the initial particle sets of a scene: water particles and ghost walls.
+"""Build the initial particle sets of a scene: water, soil and ghost walls.
 
 Everything here is numpy: the solver uploads these arrays once. The water starts
 hydrostatic (``bodies[].hydrostatic``): p = ρ_0 |g| (y_top - y) below the body's
 top, with the density the linear EOS (E8) gives for it, and a mass that makes each
-particle's volume its lattice cell, V_i = m_i / ρ_i = Δx².
+particle's volume its lattice cell, V_i = m_i / ρ_i = Δx². The soil starts geostatic:
+σ_yy = -ρ_s |g| (y_top - y), σ_xx = σ_zz = K0 σ_yy (MODEL.md, E27), at its density ρ_s.
 """
 from __future__ import annotations
 
@@ -34,15 +35,24 @@ class ParticleArrays:
 
 
 @dataclass
+class SoilArrays(ParticleArrays):
+    """The soil's initial state: a water-like set plus its stress (tension positive)."""
+    sigma: np.ndarray = None       # (N, 2, 2) in-plane stress, Pa
+    sigma_zz: np.ndarray = None    # (N,) out-of-plane normal stress, Pa
+
+
+@dataclass
 class Scene:
     """What the solver starts from, with the derived constants it was built with."""
     cfg: SceneConfig
     h: float
     water: ParticleArrays | None
+    soil: SoilArrays | None
     wall_x: np.ndarray                      # (Ng, 2) ghost positions, m
     wall_volume: np.ndarray                 # (Ng,) ghost volumes, m² (per unit depth)
     solid_boxes: list[tuple[str, tuple, tuple]] = field(default_factory=list)
     water_sound_speed: derived.SoundSpeed | None = None
+    soil_constants: derived.SoilConstants | None = None
 
     @cached_property
     def _wall_images(self) -> tuple[np.ndarray, np.ndarray]:
@@ -75,6 +85,7 @@ class Scene:
     @property
     def counts(self) -> dict[str, int]:
         return {"water": self.water.count if self.water is not None else 0,
+                "soil": self.soil.count if self.soil is not None else 0,
                 "walls": int(self.wall_x.shape[0])}
 
 
@@ -93,11 +104,35 @@ def _water_block(cfg: SceneConfig, index: int, c0: float) -> ParticleArrays:
     return ParticleArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32))
 
 
+def _soil_block(cfg: SceneConfig, index: int, k0: float) -> SoilArrays:
+    body = cfg.bodies[index]
+    soil = cfg.materials.soil
+    x, area = fill_box(body.min, body.max, cfg.numerics.dx)
+    n = x.shape[0]
+    sigma = np.zeros((n, 2, 2))
+    if body.hydrostatic:
+        sigma[:, 1, 1] = -soil.density * derived.gravity_magnitude(cfg) * (body.max[1] - x[:, 1])
+        sigma[:, 0, 0] = k0 * sigma[:, 1, 1]
+    rho = np.full(n, soil.density)
+    v = np.tile(np.asarray(body.velocity, dtype=np.float64), (n, 1))
+    return SoilArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32),
+                      sigma=sigma, sigma_zz=sigma[:, 0, 0].copy())
+
+
+_FIELDS = ("x", "v", "rho", "mass", "body")
+
+
 def _concat(parts: list[ParticleArrays]) -> ParticleArrays | None:
     if not parts:
         return None
-    return ParticleArrays(*(np.concatenate([getattr(p, f) for p in parts])
-                            for f in ("x", "v", "rho", "mass", "body")))
+    return ParticleArrays(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
+
+
+def _concat_soil(parts: list[SoilArrays]) -> SoilArrays | None:
+    if not parts:
+        return None
+    return SoilArrays(*(np.concatenate([getattr(p, f) for p in parts])
+                        for f in _FIELDS + ("sigma", "sigma_zz")))
 
 
 def build_scene(cfg: SceneConfig) -> Scene:
@@ -105,6 +140,9 @@ def build_scene(cfg: SceneConfig) -> Scene:
     c0 = derived.water_sound_speed(cfg) if cfg.materials.water is not None else None
     water = _concat([_water_block(cfg, i, c0.value)
                      for i, b in enumerate(cfg.bodies) if b.phase == "water"])
+    soil_k = derived.soil_constants(cfg) if cfg.materials.soil is not None else None
+    soil = _concat_soil([_soil_block(cfg, i, soil_k.k0)
+                         for i, b in enumerate(cfg.bodies) if b.phase == "soil"])
 
     boxes = wall_boxes(cfg)
     wall_points, wall_volumes = [], []
@@ -114,8 +152,9 @@ def build_scene(cfg: SceneConfig) -> Scene:
         wall_volumes.append(np.full(pts.shape[0], area))
     wall_x = np.concatenate(wall_points) if wall_points else np.zeros((0, 2))
     wall_volume = np.concatenate(wall_volumes) if wall_volumes else np.zeros(0)
-    return Scene(cfg=cfg, h=derived.smoothing_length(cfg), water=water, wall_x=wall_x,
-                 wall_volume=wall_volume, solid_boxes=boxes, water_sound_speed=c0)
+    return Scene(cfg=cfg, h=derived.smoothing_length(cfg), water=water, soil=soil,
+                 wall_x=wall_x, wall_volume=wall_volume, solid_boxes=boxes,
+                 water_sound_speed=c0, soil_constants=soil_k)
 
 
 def wall_face(probe, cfg: SceneConfig, wall_x: np.ndarray):

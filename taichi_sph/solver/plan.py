@@ -24,11 +24,14 @@ class Pass:
 @dataclass(frozen=True)
 class Plan:
     has_water: bool
+    has_soil: bool
     has_walls: bool
     has_probes: bool
     density_diffusion: str
     laminar_viscosity: str
     sound_speed: derived.SoundSpeed | None
+    soil: derived.SoilConstants | None
+    stress_diffusion: str
     limits: derived.TimeStepLimits
     passes: tuple[Pass, ...] = field(default_factory=tuple)
 
@@ -40,10 +43,14 @@ class Plan:
 def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     n = cfg.numerics
     has_water = counts.get("water", 0) > 0
+    has_soil = counts.get("soil", 0) > 0
     has_walls = counts.get("walls", 0) > 0
     has_probes = len(cfg.probes) > 0
     c0 = derived.water_sound_speed(cfg) if has_water else None
-    limits = derived.time_step_limits(cfg, c0.value if c0 else float("inf"))
+    soil = derived.soil_constants(cfg) if has_soil else None
+    fastest = max(c0.value if c0 else 0.0, soil.p_wave_speed if soil else 0.0)
+    limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
+    stress_diffusion = n.stress_diffusion if has_soil else "none"
     viscosity = n.laminar_viscosity if has_water and cfg.materials.water.dynamic_viscosity > 0 \
         else "none"
 
@@ -89,11 +96,33 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
         if n.particle_shifting == "sun2017":
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
+    if has_soil:
+        passes.append(Pass("soil_sort", "cell-linked list: counting sort of the soil by cell"))
+    if has_soil and has_walls:
+        passes.append(Pass("walls_from_soil",
+                           "ghost stress by Shepard interpolation (E30–E31) with the geostatic "
+                           "increment below the sampled soil, no-slip ghost velocity"))
+    if has_soil:
+        terms = ["continuity (E2)", "stress momentum (E2)",
+                 "artificial viscosity (E3–E6, soil sound speed)",
+                 "strain rate and spin (E21–E22)",
+                 "Drucker–Prager stress rate with the Jaumann terms (E14–E20)"]
+        if stress_diffusion != "none":
+            terms.append(f"stress diffusion, {stress_diffusion} (E24–E27)")
+        if has_walls:
+            terms.append("ghost walls (no slip)")
+        passes.append(Pass("soil_rates", "one fused neighbour loop: " + ", ".join(terms)))
+        passes.append(Pass("soil_leapfrog",
+                           "leap-frog (E32) with the stress at the half step, return mapping "
+                           "(tension cracking, stress scaling; Bui et al. 2008), accumulated "
+                           "plastic strain, dt from the P-wave speed and the force limit (E33), "
+                           "stability checks"))
     if has_probes and has_water:
         passes.append(Pass("probes", "water pressure at the probe points, a Shepard average "
                            "or a linear fit (a sensor of finite size: the mean over points "
                            "across its face), or the wall's force on the water per length of "
                            "a face (wall_force)"))
-    return Plan(has_water=has_water, has_walls=has_walls, has_probes=has_probes,
-                density_diffusion=n.density_diffusion, laminar_viscosity=viscosity,
-                sound_speed=c0, limits=limits, passes=tuple(passes))
+    return Plan(has_water=has_water, has_soil=has_soil, has_walls=has_walls,
+                has_probes=has_probes, density_diffusion=n.density_diffusion,
+                laminar_viscosity=viscosity, sound_speed=c0, soil=soil,
+                stress_diffusion=stress_diffusion, limits=limits, passes=tuple(passes))

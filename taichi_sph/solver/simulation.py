@@ -25,14 +25,17 @@ from ..core.particles import ParticleSet
 from ..physics import boundary, fluid, renormalisation, shifting
 from ..scene.build import Scene, wall_face
 from .plan import Plan
+from .soil import SoilPhase
 
 # Codes of the stability checks (the first that applies to a particle is reported; of
 # several failing particles, the lowest id).
-FAILURES = {1: "a non-finite position or velocity (NaN/inf)",
-            2: "a particle faster than the sound speed c_f0",
+FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
+            2: "a particle faster than the sound speed (c_f0 for water, the P-wave speed "
+               "for soil)",
             3: "a particle outside the domain",
             4: "a particle through a wall (past its first ghost layer)"}
 _NO_FAILURE = 2**31 - 1
+PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + code
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
 PROBE_BLOCK = 256      # probe samples kept on the device between reads
@@ -44,11 +47,12 @@ HOLD_OFF_FACE = 0.4    # Δx: how far off a wall's face its tension may hold a p
 class InstabilityError(RuntimeError):
     """The run went unstable: says at which step and time, which particle, and why."""
 
-    def __init__(self, step: int, time: float, particle: int, reason: str, position, velocity):
+    def __init__(self, step: int, time: float, particle: int, reason: str, position, velocity,
+                 phase: str = "water"):
         self.step, self.time, self.particle, self.reason = step, time, particle, reason
-        self.position, self.velocity = position, velocity
+        self.position, self.velocity, self.phase = position, velocity, phase
         super().__init__(
-            f"unstable at step {step}, t = {time:.6g} s: water particle {particle} "
+            f"unstable at step {step}, t = {time:.6g} s: {phase} particle {particle} "
             f"({reason}) at x = ({position[0]:.5g}, {position[1]:.5g}) m, "
             f"v = ({velocity[0]:.4g}, {velocity[1]:.4g}) m/s")
 
@@ -56,6 +60,8 @@ class InstabilityError(RuntimeError):
 @ti.data_oriented
 class Simulation:
     """Fields and kernels of one scene. ``ti.init`` must have been called."""
+
+    NO_FAILURE = _NO_FAILURE
 
     def __init__(self, scene: Scene, plan: Plan, *, real=ti.f32, deterministic: bool = True):
         cfg = scene.cfg
@@ -107,6 +113,7 @@ class Simulation:
                                         and cfg.numerics.wall_continuity == "renormalised")
 
         water = cfg.materials.water
+        self.has_water = plan.has_water
         self.params = ti.Struct.field({
             "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
             "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
@@ -117,8 +124,29 @@ class Simulation:
         self.max_accel2 = ti.field(real, shape=())
         self.failure = ti.field(ti.i32, shape=())
 
-        w = scene.water
-        self.water = ParticleSet("water", w.count, self.grid, deterministic)
+        self.water = None
+        if plan.has_water:
+            self._add_water_fields(scene, real, deterministic)
+
+        self.walls = None
+        if plan.has_walls:
+            self._add_wall_fields(scene, real, deterministic)
+        # the soil's fields and kernels, only in a scene with soil (solver/soil.py)
+        self.soil = SoilPhase(self, scene, plan, real, deterministic) if plan.has_soil else None
+        if plan.has_walls:
+            self._upload_walls(scene)
+        self._add_probes(cfg, scene, plan, real)
+
+        if plan.has_water:
+            self.set_params(rho0=water.density, c0=plan.sound_speed.value,
+                            alpha=water.artificial_alpha, beta=water.artificial_beta,
+                            delta=cfg.numerics.delta, mu=water.dynamic_viscosity)
+        self.set_params(gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
+                        force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
+        self.reset()
+
+    def _add_water_fields(self, scene, real, deterministic) -> None:
+        self.water = ParticleSet("water", scene.water.count, self.grid, deterministic)
         wp = self.water
         wp.add("x", real, (2,), state=True)          # x^n
         wp.add("v", real, (2,), state=True)          # v^n, predicted (what the passes see)
@@ -136,34 +164,40 @@ class Simulation:
             wp.add("wall_adjacent", ti.i32)              # 1: ghosts in the kernel
             wp.add("drho_plain", real)                   # the continuity sum as written
 
-        self.walls = None
-        if plan.has_walls:
-            self.walls = ParticleSet("walls", scene.wall_x.shape[0], self.grid, deterministic)
-            self.walls.add("x", real, (2,), state=True)
-            self.walls.add("mass", real, state=True)
-            if self.mirror_sampling:
-                self.walls.add("x_mirror", real, (2,), state=True)
-            if self.ghost_normals:
-                self.walls.add("normal", real, (2,), state=True)
-            if self.hold_tension:
-                self.walls.add("depth", real, state=True)     # ghost's distance behind the face
-            if self.corner_images:
-                self.walls.add("corner", ti.i32, state=True)  # 1: mirrored through a corner
-            self.walls.add("p", real)
-            self.walls.add("rho", real)
-            self.walls.add("v", real, (2,))
-            ghost_arrays = dict(x=scene.wall_x, mass=water.density * scene.wall_volume)
-            if self.mirror_sampling:
-                ghost_arrays["x_mirror"] = scene.wall_mirror
-            if self.ghost_normals:
-                ghost_arrays["normal"] = scene.wall_normals
-            if self.hold_tension:
-                ghost_arrays["depth"] = scene.wall_depths
-            if self.corner_images:
-                ghost_arrays["corner"] = scene.wall_corners.astype(np.int32)
-            self.walls.upload(**ghost_arrays)
-            self.walls.sort()
+    def _add_wall_fields(self, scene, real, deterministic) -> None:
+        self.walls = ParticleSet("walls", scene.wall_x.shape[0], self.grid, deterministic)
+        self.walls.add("x", real, (2,), state=True)
+        self.walls.add("mass", real, state=True)
+        if self.mirror_sampling:
+            self.walls.add("x_mirror", real, (2,), state=True)
+        if self.ghost_normals:
+            self.walls.add("normal", real, (2,), state=True)
+        if self.hold_tension:
+            self.walls.add("depth", real, state=True)     # ghost's distance behind the face
+        if self.corner_images:
+            self.walls.add("corner", ti.i32, state=True)  # 1: mirrored through a corner
+        self.walls.add("p", real)
+        self.walls.add("rho", real)
+        self.walls.add("v", real, (2,))
 
+    def _upload_walls(self, scene) -> None:
+        """The ghosts' fixed arrays (every phase has added its fields by now), in cell order."""
+        density = (scene.cfg.materials.water or scene.cfg.materials.soil).density
+        ghost_arrays = dict(x=scene.wall_x, mass=density * scene.wall_volume)
+        if self.soil is not None:
+            ghost_arrays["volume"] = scene.wall_volume
+        if self.mirror_sampling:
+            ghost_arrays["x_mirror"] = scene.wall_mirror
+        if self.ghost_normals:
+            ghost_arrays["normal"] = scene.wall_normals
+        if self.hold_tension:
+            ghost_arrays["depth"] = scene.wall_depths
+        if self.corner_images:
+            ghost_arrays["corner"] = scene.wall_corners.astype(np.int32)
+        self.walls.upload(**ghost_arrays)
+        self.walls.sort()
+
+    def _add_probes(self, cfg, scene, plan, real) -> None:
         self.probe_names = [p.name for p in cfg.probes]
         self.probe_rows = 0
         if plan.has_probes:
@@ -192,23 +226,19 @@ class Simulation:
             self.probe_p = ti.field(real, shape=(PROBE_BLOCK, len(self.probe_owner)))
             self.probe_x.from_numpy(np.array([x for q in points for x in q], dtype=_np(real)))
 
-        self.set_params(rho0=water.density, c0=plan.sound_speed.value,
-                        alpha=water.artificial_alpha, beta=water.artificial_beta,
-                        delta=cfg.numerics.delta, mu=water.dynamic_viscosity,
-                        gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
-                        force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
-        self.reset()
-
     def reset(self) -> None:
-        """Put the water back in the scene's initial state at t = 0 (the parameters set
+        """Put the particles back in the scene's initial state at t = 0 (the parameters set
         with :meth:`set_params` stay as they are)."""
-        w = self.scene.water
-        self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
         self.time, self.steps = 0.0, 0
         self.dt_prev[None] = 0.0
-        self.water.sort()
-        if self.walls is not None:               # ghost values at t = 0, for the outputs
-            self.walls_from_water(self.walls.n)
+        if self.water is not None:
+            w = self.scene.water
+            self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
+            self.water.sort()
+            if self.walls is not None:           # ghost values at t = 0, for the outputs
+                self.walls_from_water(self.walls.n)
+        if self.soil is not None:
+            self.soil.upload(self.scene.soil)
 
     # ----------------------------------------------------------- parameters
     def set_params(self, **values) -> None:
@@ -221,29 +251,64 @@ class Simulation:
     # ----------------------------------------------------------- the step
     def step(self) -> float:
         """Advance one leap-frog step; returns its dt. Raises InstabilityError."""
-        n = self.water.n
-        if self.walls is not None:
-            self.walls_from_water(self.walls.n)
-        if self.viscosity == "newtonian_stress":
-            self.water_shear_stress(n)
-        self.water_rates(n)
-        if self.renormalised_continuity:
-            self.renormalise_wall_continuity(n)
-        self.water_leapfrog(n)
+        if self.water is not None:
+            n = self.water.n
+            if self.walls is not None:
+                self.walls_from_water(self.walls.n)
+            if self.viscosity == "newtonian_stress":
+                self.water_shear_stress(n)
+            self.water_rates(n)
+            if self.renormalised_continuity:
+                self.renormalise_wall_continuity(n)
+            self.water_leapfrog(n)
+        if self.soil is not None:
+            self.soil.step()
         dt = float(self.dt[None])
         self.time += dt
         self.steps += 1
         failure = int(self.failure[None])
         if failure != _NO_FAILURE:
             self._raise_instability(failure)
-        self.water.sort()
+        if self.water is not None:
+            self.water.sort()
+        if self.soil is not None:
+            self.soil.particles.sort()
         return dt
 
     def _raise_instability(self, key: int):
-        particle, code = divmod(key, 8)
-        state = self.water.gather("x", "v")
+        rest, code = divmod(key, 8)
+        particle, phase = divmod(rest, 2)
+        particles = self.water if phase == 0 else self.soil.particles
+        state = particles.gather("x", "v")
         raise InstabilityError(self.steps, self.time, particle, FAILURES[code],
-                               state["x"][particle], state["v"][particle])
+                               state["x"][particle], state["v"][particle], PHASE_NAMES[phase])
+
+    @ti.func
+    def failure_key(self, particle_id, phase, code):
+        """What a failing particle writes (the smallest key wins): (id · 2 + phase) · 8 +
+        code, phase 0 for water and 1 for soil."""
+        return (particle_id * 2 + phase) * 8 + code
+
+    @ti.func
+    def _failure_code(self, x, v, rho, speed_limit, finite_stress):
+        """The stability check of one particle after its drift (FAILURES: 0 when it passes):
+        non-finite values, faster than ``speed_limit``, outside the domain, inside a wall."""
+        code = 0
+        speed2 = v.norm_sqr()
+        if not (self._finite(speed2) and self._finite(x[0]) and self._finite(x[1])
+                and self._finite(rho) and finite_stress):
+            code = 1
+        elif speed2 > speed_limit * speed_limit:
+            code = 2
+        elif not (self.domain_lo[0] <= x[0] <= self.domain_hi[0]
+                  and self.domain_lo[1] <= x[1] <= self.domain_hi[1]):
+            code = 3
+        else:
+            for k in ti.static(range(len(self.solid_boxes))):
+                lo, hi = ti.static(self.solid_boxes[k])
+                if lo[0] < x[0] < hi[0] and lo[1] < x[1] < hi[1]:
+                    code = 4
+        return code
 
     # ----------------------------------------------------------- kernels
     @ti.func
@@ -570,23 +635,9 @@ class Simulation:
             self.water.rho_half[i] = rho_half
             self.water.v[i] = v
             self.water.rho[i] = rho_half + 0.5 * dt * drho
-            code = 0
-            speed2 = v.norm_sqr()
-            if not (self._finite(speed2) and self._finite(x[0]) and self._finite(x[1])
-                    and self._finite(self.water.rho[i])):
-                code = 1
-            elif speed2 > prm.c0 * prm.c0:
-                code = 2
-            elif not (self.domain_lo[0] <= x[0] <= self.domain_hi[0]
-                      and self.domain_lo[1] <= x[1] <= self.domain_hi[1]):
-                code = 3
-            else:
-                for k in ti.static(range(len(self.solid_boxes))):
-                    lo, hi = ti.static(self.solid_boxes[k])
-                    if lo[0] < x[0] < hi[0] and lo[1] < x[1] < hi[1]:
-                        code = 4
+            code = self._failure_code(x, v, self.water.rho[i], prm.c0, True)
             if code != 0:
-                ti.atomic_min(self.failure[None], self.water.id[i] * 8 + code)
+                ti.atomic_min(self.failure[None], self.failure_key(self.water.id[i], 0, code))
 
     @ti.kernel
     def _sample_probes(self, n_probes: ti.i32, row: ti.i32):
@@ -683,6 +734,10 @@ class Simulation:
         sums = np.zeros((points.shape[0], len(self.probe_names)))
         np.add.at(sums.T, self.probe_owner, points.T)
         return sums / self.probe_counts
+
+    def soil_state(self) -> dict[str, np.ndarray]:
+        """Soil fields in the scene's particle order, float64 (SoilPhase.state)."""
+        return self.soil.state(self.scene.soil.x)
 
     def water_state(self) -> dict[str, np.ndarray]:
         """Water fields in the scene's particle order, float64, with the pressure (E8)."""

@@ -1,0 +1,291 @@
+"""The soil phase of a simulation: its fields and the passes of its step.
+
+One step (leap-frog, E32, as the water's: ρ, v and σ live at half steps, x at whole
+steps, and the passes see ρ, v and σ predicted at the whole step):
+
+1. ``walls_from_soil``  ghost stress and velocity from the soil around them (E30–E31):
+                        Shepard-interpolated stress with the geostatic increment, no slip;
+2. ``soil_rates``       dρ/dt, dv/dt and dσ/dt in one fused neighbour loop (E2, E3–E6,
+                        E14–E22, E24–E27);
+3. ``soil_leapfrog``    dt (E33 with the P-wave speed, and the force limit), kick, drift,
+                        the return mapping at the half step, plastic strain, checks;
+4. ``soil_sort``        re-sort the soil by cell for the next step.
+
+A scene without soil builds none of this (``Simulation`` creates a ``SoilPhase`` only when
+the plan has soil), so nothing here compiles for water-only scenes.
+"""
+import numpy as np
+import taichi as ti
+
+from ..core.particles import ParticleSet
+from ..physics import boundary, fluid
+from ..physics import soil as model
+
+
+@ti.data_oriented
+class SoilPhase:
+    """The soil particles of ``sim`` (a Simulation), with its grid, walls and checks."""
+
+    def __init__(self, sim, scene, plan, real, deterministic: bool):
+        cfg, k = scene.cfg, plan.soil
+        self.sim, self.real, self.constants = sim, real, k
+        self.has_walls = plan.has_walls
+        self.diffusion = plan.stress_diffusion == "feng2021"
+        self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
+        soil = cfg.materials.soil
+        self.params = ti.Struct.field({
+            "rho0": real, "shear_modulus": real, "bulk_modulus": real, "alpha_phi": real,
+            "k_c": real, "sin_psi": real, "k0": real, "sound_speed": real,
+            "p_wave_speed": real, "alpha": real, "beta": real, "zeta": real}, shape=())
+        self.set_params(rho0=k.density, shear_modulus=k.shear_modulus,
+                        bulk_modulus=k.bulk_modulus, alpha_phi=k.alpha_phi, k_c=k.k_c,
+                        sin_psi=k.sin_psi, k0=k.k0, sound_speed=k.sound_speed,
+                        p_wave_speed=k.p_wave_speed, alpha=soil.artificial_alpha,
+                        beta=soil.artificial_beta, zeta=cfg.numerics.zeta)
+
+        self.particles = ParticleSet("soil", scene.soil.count, sim.grid, deterministic)
+        sp = self.particles
+        sp.add("x", real, (2,), state=True)            # x^n
+        sp.add("v", real, (2,), state=True)            # v^n, predicted
+        sp.add("rho", real, state=True)                # ρ^n, predicted
+        sp.add("sigma", real, (2, 2), state=True)      # σ^n in plane, predicted
+        sp.add("sigma_zz", real, state=True)           # σ_zz^n
+        sp.add("v_half", real, (2,), state=True)       # the leap-frog's own half-step values
+        sp.add("rho_half", real, state=True)
+        sp.add("sigma_half", real, (2, 2), state=True)
+        sp.add("sigma_zz_half", real, state=True)
+        sp.add("plastic_strain", real, state=True)     # accumulated equivalent plastic shear
+        sp.add("mass", real, state=True)
+        sp.add("dv", real, (2,))
+        sp.add("drho", real)
+        sp.add("dsigma", real, (2, 2))
+        sp.add("dsigma_zz", real)
+        sp.add("plastic_rate", real)                   # λ̇/sqrt(3) of E20
+
+        if plan.has_walls:
+            walls = sim.walls
+            walls.add("soil_sigma", real, (2, 2))
+            walls.add("soil_sigma_zz", real)
+            walls.add("soil_v", real, (2,))
+            walls.add("volume", real, state=True)
+
+    def set_params(self, **values) -> None:
+        """Set the soil's run-time constants (G, K, α_φ, k_c, ψ, K0, speeds, α_Π, β_Π, ζ)."""
+        for key, value in values.items():
+            setattr(self.params[None], key, value)
+
+    def upload(self, soil) -> None:
+        """The scene's initial soil (``scene.build.SoilArrays``), at rest time 0."""
+        self.particles.upload(x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma,
+                              sigma_zz=soil.sigma_zz, v_half=soil.v, rho_half=soil.rho,
+                              sigma_half=soil.sigma, sigma_zz_half=soil.sigma_zz,
+                              plastic_strain=np.zeros(soil.count), mass=soil.mass)
+        self.particles.sort()
+
+    def step(self) -> None:
+        """The soil's passes of one step, up to and including its leap-frog."""
+        n = self.particles.n
+        if self.has_walls:
+            self.walls_from_soil(self.sim.walls.n)
+        self.soil_rates(n)
+        self.soil_leapfrog(n)
+
+    # ----------------------------------------------------------- kernels
+    @ti.kernel
+    def walls_from_soil(self, n_walls: ti.i32):
+        """E30–E31 for the soil: each ghost's stress is the Shepard average of the soil
+        around its sampling point (its mirror point across the wall with ``ghost_sampling
+        = "mirror_point"``, else itself), each neighbour's stress carried down to the ghost
+        by the geostatic increment σ_geo(x_g) - σ_geo(x_j) (physics.soil, as Adami et al.
+        2012 carry water pressure), σ_g = Σ [σ_j + Δσ_geo] W_sj V_j / Σ W_sj V_j; its
+        velocity is no-slip for a wall at rest, v_g = -ṽ (the interpolated soil velocity
+        reversed, so that the velocity across the face averages to zero)."""
+        sim = self.sim
+        prm = self.params[None]
+        gravity = sim.params[None].gravity
+        for g in range(n_walls):
+            xg = sim.walls.x[g]
+            xs = xg
+            if ti.static(self.mirror_sampling):
+                xs = sim.walls.x_mirror[g]
+            cx, cy = sim.grid.cell_coords(xs)
+            weight_sum = 0.0
+            sigma_sum = ti.Matrix.zero(self.real, 2, 2)
+            sigma_zz_sum = 0.0
+            velocity_sum = ti.Vector.zero(self.real, 2)
+            for dy in range(-sim.grid.reach, sim.grid.reach + 1):
+                begin, end = self.particles.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    r2 = (xs - self.particles.x[j]).norm_sqr()
+                    if r2 < sim.support2:
+                        rho_j = self.particles.rho[j]
+                        wt = boundary.shepard_weight(sim.w(ti.sqrt(r2), sim.h),
+                                                     self.particles.mass[j] / rho_j)
+                        extra, extra_zz = model.geostatic_ghost_increment(
+                            xg - self.particles.x[j], gravity, rho_j, prm.k0)
+                        weight_sum += wt
+                        sigma_sum += (self.particles.sigma[j] + extra) * wt
+                        sigma_zz_sum += (self.particles.sigma_zz[j] + extra_zz) * wt
+                        velocity_sum += self.particles.v[j] * wt
+            sigma = ti.Matrix.zero(self.real, 2, 2)
+            sigma_zz = 0.0
+            v = ti.Vector.zero(self.real, 2)
+            if weight_sum > 0.0:
+                sigma = sigma_sum / weight_sum
+                sigma_zz = sigma_zz_sum / weight_sum
+                v = -velocity_sum / weight_sum
+            sim.walls.soil_sigma[g] = sigma
+            sim.walls.soil_sigma_zz[g] = sigma_zz
+            sim.walls.soil_v[g] = v
+
+    @ti.kernel
+    def soil_rates(self, n: ti.i32):
+        """dρ/dt, dv/dt and dσ/dt of each soil particle in one loop over its neighbours:
+        continuity and momentum (E2) with the full stress, Monaghan's artificial viscosity
+        (E3–E6) with the soil's sound speed c_s0 and its own α_Π, β_Π, the SPH velocity
+        gradient that gives the strain rate and spin (E21–E22), and, among soil particles
+        only, the stress diffusion (E24–E26: 2 ζ h c_s0 Σ_j Γ_ij [(x_j - x_i)·∇_i W_ij /
+        (r² + 0.01 h²)] V_j, Γ_ij the stress difference less the geostatic one). The ghosts
+        (no slip, with their interpolated stress) enter the continuity, momentum,
+        viscosity and velocity gradient. Then the Drucker–Prager stress rate with the
+        Jaumann terms (E14–E20, physics.soil.stress_rate) plus the diffusion."""
+        sim = self.sim
+        sim.max_speed2[None] = 0.0
+        sim.max_accel2[None] = 0.0
+        for i in range(n):
+            prm = self.params[None]
+            gravity = sim.params[None].gravity
+            sp = self.particles
+            xi, vi, rho_i = sp.x[i], sp.v[i], sp.rho[i]
+            sigma_i, sigma_zz_i = sp.sigma[i], sp.sigma_zz[i]
+            cx, cy = sim.grid.cell_coords(xi)
+            acc = gravity
+            drho = 0.0
+            grad_v = ti.Matrix.zero(self.real, 2, 2)
+            diffusion = ti.Matrix.zero(self.real, 2, 2)
+            diffusion_zz = 0.0
+            for dy in range(-sim.grid.reach, sim.grid.reach + 1):
+                begin, end = sp.cells.row_range(cx, cy, dy)
+                for j in range(begin, end):
+                    x_ij = xi - sp.x[j]
+                    r2 = x_ij.norm_sqr()
+                    if sim.min_r2 < r2 < sim.support2:        # j = i has r2 = 0
+                        grad_w = sim._grad_w(x_ij, ti.sqrt(r2))
+                        rho_j, mass_j = sp.rho[j], sp.mass[j]
+                        volume_j = mass_j / rho_j
+                        v_ij = vi - sp.v[j]
+                        drho += fluid.continuity_term(rho_i, volume_j, v_ij, grad_w)
+                        acc += model.stress_acceleration(sigma_i, sp.sigma[j], rho_i, rho_j,
+                                                         mass_j, grad_w)
+                        pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, sim.h, prm.sound_speed,
+                                                  0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
+                        acc -= mass_j * pi_ij * grad_w
+                        grad_v += fluid.velocity_gradient_term(volume_j, -v_ij, grad_w)
+                        if ti.static(self.diffusion):
+                            geo, geo_zz = model.geostatic_difference(x_ij, gravity, prm.rho0,
+                                                                     prm.k0)
+                            weight = model.stress_diffusion_weight(x_ij, r2, sim.h, volume_j,
+                                                                   grad_w)
+                            diffusion += (sp.sigma[j] - sigma_i - geo) * weight
+                            diffusion_zz += (sp.sigma_zz[j] - sigma_zz_i - geo_zz) * weight
+            if ti.static(self.has_walls):
+                for dy in range(-sim.grid.reach, sim.grid.reach + 1):
+                    begin, end = sim.walls.cells.row_range(cx, cy, dy)
+                    for g in range(begin, end):
+                        x_ig = xi - sim.walls.x[g]
+                        r2 = x_ig.norm_sqr()
+                        if sim.min_r2 < r2 < sim.support2:
+                            grad_w = sim._grad_w(x_ig, ti.sqrt(r2))
+                            volume_g = sim.walls.volume[g]
+                            mass_g = prm.rho0 * volume_g
+                            v_ig = vi - sim.walls.soil_v[g]
+                            drho += fluid.continuity_term(rho_i, volume_g, v_ig, grad_w)
+                            acc += model.stress_acceleration(sigma_i, sim.walls.soil_sigma[g],
+                                                             rho_i, prm.rho0, mass_g, grad_w)
+                            pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, sim.h, prm.sound_speed,
+                                                      0.5 * (rho_i + prm.rho0), prm.alpha,
+                                                      prm.beta)
+                            acc -= mass_g * pi_ig * grad_w
+                            grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
+            strain_rate, spin = model.strain_rate_and_spin(grad_v)
+            rate, rate_zz, lam = model.stress_rate(
+                sigma_i, sigma_zz_i, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,
+                prm.alpha_phi, prm.k_c, prm.sin_psi)
+            if ti.static(self.diffusion):
+                scale = 2.0 * prm.zeta * sim.h * prm.sound_speed
+                rate += scale * diffusion
+                rate_zz += scale * diffusion_zz
+            sp.dv[i] = acc
+            sp.drho[i] = drho
+            sp.dsigma[i] = rate
+            sp.dsigma_zz[i] = rate_zz
+            sp.plastic_rate[i] = model.plastic_shear_rate(lam)
+            ti.atomic_max(sim.max_speed2[None], vi.norm_sqr())     # for the next dt (E33)
+            ti.atomic_max(sim.max_accel2[None], acc.norm_sqr())
+
+    @ti.kernel
+    def soil_leapfrog(self, n: ti.i32):
+        """E32 leap-frog with a variable step, as the water's (v, ρ and σ kicked by
+        ½(dt_{n-1} + dt_n) times their rates, x drifted by dt_n v^{n+1/2}), with Bui et al.
+        2008's return mapping (tension cracking, stress scaling; physics.soil) applied to
+        the half-step stress, and to the whole-step stress predicted from it that the next
+        step's passes see. The accumulated plastic strain grows by E20's λ̇/sqrt(3) over
+        the kick and by what the return mapping removes. dt_n = min(C h / (c_p + max|v|)
+        (E33 with the P-wave speed c_p ≥ c_s0), C_f sqrt(h / max|a|)). Then the checks."""
+        sim = self.sim
+        prm = self.params[None]
+        sim_prm = sim.params[None]
+        dt = sim_prm.cfl * sim.h / (prm.p_wave_speed + ti.sqrt(sim.max_speed2[None]))
+        amax = ti.sqrt(sim.max_accel2[None])
+        if amax > 0.0:
+            dt = ti.min(dt, sim_prm.force_cfl * ti.sqrt(sim.h / amax))
+        kick = 0.5 * (sim.dt_prev[None] + dt)
+        sim.dt[None] = dt
+        sim.dt_prev[None] = dt
+        sim.failure[None] = sim.NO_FAILURE
+        for i in range(n):
+            sp = self.particles
+            a, drho = sp.dv[i], sp.drho[i]
+            dsigma, dsigma_zz = sp.dsigma[i], sp.dsigma_zz[i]
+            v_half = sp.v_half[i] + kick * a
+            rho_half = sp.rho_half[i] + kick * drho
+            sigma_half, sigma_zz_half, removed = model.return_mapping(
+                sp.sigma_half[i] + kick * dsigma, sp.sigma_zz_half[i] + kick * dsigma_zz,
+                prm.alpha_phi, prm.k_c, prm.shear_modulus)
+            x = sp.x[i] + dt * v_half
+            sigma, sigma_zz, _ = model.return_mapping(
+                sigma_half + 0.5 * dt * dsigma, sigma_zz_half + 0.5 * dt * dsigma_zz,
+                prm.alpha_phi, prm.k_c, prm.shear_modulus)
+            v = v_half + 0.5 * dt * a
+            sp.x[i] = x
+            sp.v_half[i] = v_half
+            sp.rho_half[i] = rho_half
+            sp.sigma_half[i] = sigma_half
+            sp.sigma_zz_half[i] = sigma_zz_half
+            sp.v[i] = v
+            sp.rho[i] = rho_half + 0.5 * dt * drho
+            sp.sigma[i] = sigma
+            sp.sigma_zz[i] = sigma_zz
+            sp.plastic_strain[i] += kick * sp.plastic_rate[i] + removed
+            finite = sim._finite(sigma[0, 0]) and sim._finite(sigma[1, 1]) \
+                and sim._finite(sigma[0, 1]) and sim._finite(sigma_zz)
+            code = sim._failure_code(x, v, sp.rho[i], prm.p_wave_speed, finite)
+            if code != 0:
+                ti.atomic_min(sim.failure[None], sim.failure_key(sp.id[i], 1, code))
+
+    # ----------------------------------------------------------- read-out
+    def state(self, initial_x: np.ndarray) -> dict[str, np.ndarray]:
+        """Soil fields in the scene's particle order, float64, with the derived outputs:
+        mean stress I1/3, sqrt(J2), displacement from ``initial_x``."""
+        s = self.particles.gather("x", "v", "rho", "mass", "sigma", "sigma_zz",
+                                  "plastic_strain")
+        s = {k: v.astype(np.float64) for k, v in s.items()}
+        i1 = s["sigma"][:, 0, 0] + s["sigma"][:, 1, 1] + s["sigma_zz"]
+        mean = i1 / 3.0
+        dev_xx, dev_yy, dev_zz = (s["sigma"][:, 0, 0] - mean, s["sigma"][:, 1, 1] - mean,
+                                  s["sigma_zz"] - mean)
+        j2 = 0.5 * (dev_xx ** 2 + dev_yy ** 2 + dev_zz ** 2) + s["sigma"][:, 0, 1] ** 2
+        s["mean_stress"] = mean
+        s["sqrt_j2"] = np.sqrt(np.maximum(j2, 0.0))
+        s["displacement"] = s["x"] - initial_x
+        return s
