@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config.schema import SceneConfig
 from . import metrics, plots
-from .reference import load_series
+from .reference import load_points, load_series
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -100,6 +100,85 @@ def _hydrostatic(cfg: SceneConfig, run_dir: Path) -> dict:
     return out
 
 
+def _geostatic(cfg: SceneConfig, run_dir: Path) -> dict:
+    """A settled soil layer: largest speed over sqrt(gH), and the stress along the depth
+    (layers of Δx, below the top ``skip_top_layers``, away from the side walls by
+    ``wall_margin``) against the at-rest state, σ_yy = -ρ g (depth) and σ_xx/σ_yy =
+    σ_zz/σ_yy = K0 (materials.soil.at_rest_ratio)."""
+    from ..scene.derived import soil_constants
+
+    gc, dx = cfg.validation.geostatic, cfg.numerics.dx
+    g, rho0 = _gravity(cfg), cfg.materials.soil.density
+    k0 = soil_constants(cfg).k0
+    series = read_csv(run_dir / "series.csv")
+    frame = last_frame(run_dir)
+    x, sigma = frame["x"], frame["sigma"]
+    scale = math.sqrt(g * gc.depth)
+    margin = gc.wall_margin if gc.wall_margin > 0 else 3.0 * dx
+    out = {"max_speed_over_sqrt_gH": float(np.max(series["max_speed_m_s"]) / scale),
+           "final_max_speed_over_sqrt_gH": float(series["max_speed_m_s"][-1] / scale),
+           "max_displacement_over_dx": float(np.max(np.linalg.norm(frame["displacement"],
+                                                                   axis=1)) / dx),
+           "k0": k0}
+    if cfg.tank is not None:
+        (x0, y0), (x1, _) = cfg.tank.min, cfg.tank.max
+    else:
+        x0, x1 = float(np.min(x[:, 0])) - 0.5 * dx, float(np.max(x[:, 0])) + 0.5 * dx
+        y0 = float(np.min(x[:, 1])) - 0.5 * dx
+    away = (x[:, 0] > x0 + margin) & (x[:, 0] < x1 - margin)
+    depth = y0 + gc.depth - x[:, 1]
+    layer = np.floor(depth / dx).astype(int)
+    errors, ratios_xx, ratios_zz, spreads = [], [], [], []
+    for k in range(gc.skip_top_layers, int(np.max(layer)) + 1):
+        sel = away & (layer == k)
+        if not np.any(sel):
+            continue
+        expected = -rho0 * g * float(np.mean(depth[sel]))
+        syy = sigma[sel, 1, 1]
+        errors.append(abs(float(np.mean(syy)) - expected) / abs(expected))
+        spreads.append(float(np.std(syy)) / abs(expected))
+        ratios_xx.append(float(np.mean(sigma[sel, 0, 0]) / np.mean(syy)))
+        ratios_zz.append(float(np.mean(frame["sigma_zz"][sel]) / np.mean(syy)))
+    below = away & (layer >= gc.skip_top_layers)
+    particle_error = (sigma[below, 1, 1] + rho0 * g * depth[below]) / (rho0 * g * gc.depth)
+    out.update({"layer_sigma_yy_max_rel_error": float(max(errors)),
+                "layer_sigma_yy_mean_rel_error": float(np.mean(errors)),
+                "particle_sigma_yy_rms_error_over_rho_g_H": float(np.sqrt(np.mean(
+                    particle_error ** 2))),
+                "layer_sigma_yy_spread_mean": float(np.mean(spreads)),
+                "lateral_ratio_xx_mean": float(np.mean(ratios_xx)),
+                "lateral_ratio_xx_max_rel_error": float(max(abs(r - k0) / k0 for r in ratios_xx)),
+                "lateral_ratio_zz_mean": float(np.mean(ratios_zz)),
+                "layers_compared": len(errors)})
+    return out
+
+
+def _soil_collapse(cfg: SceneConfig, run_dir: Path) -> dict:
+    """The final frame against Bui et al. 2008 (validation.soil.compare_soil_collapse),
+    and whether the collapse came to rest: the kinetic energy's peak, and the times after
+    it when it fell below 1% and 0.1% of the peak."""
+    from . import soil
+
+    sc = cfg.validation.soil_collapse
+    frame = last_frame(run_dir)
+    out = soil.compare_soil_collapse(frame["x"], frame["plastic_strain"], cfg.numerics.dx,
+                                     load_points(sc.surface), load_points(sc.failure_line),
+                                     plastic_threshold=sc.plastic_strain_threshold,
+                                     origin_x=sc.origin_x)
+    out["final_time_s"] = float(frame["time"])
+    series = read_csv(run_dir / "series.csv")
+    t, kinetic = series["time_s"], series["kinetic_J"]
+    peak = int(np.argmax(kinetic))
+    out["kinetic_peak_J"] = float(kinetic[peak])
+    out["kinetic_peak_time_s"] = float(t[peak])
+    out["final_kinetic_over_peak"] = float(kinetic[-1] / kinetic[peak]) if kinetic[peak] > 0 \
+        else 0.0
+    for fraction, name in ((1e-2, "rest_1pc_time_s"), (1e-3, "rest_0p1pc_time_s")):
+        after = np.flatnonzero(kinetic[peak:] < fraction * kinetic[peak])
+        out[name] = float(t[peak + after[0]]) if after.size else None
+    return out
+
+
 def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     """Every metric the config's [validation] asks for, as plain numbers."""
     run_dir = Path(run_dir)
@@ -126,14 +205,18 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
                     "shift_T": shift, **metrics.front_rmse(T + shift, Z, ref_T, ref_Z)}
     if v.hydrostatic is not None:
         out["hydrostatic"] = _hydrostatic(cfg, run_dir)
+    if v.geostatic is not None:
+        out["geostatic"] = _geostatic(cfg, run_dir)
+    if v.soil_collapse is not None:
+        out["soil_collapse"] = _soil_collapse(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
     out["energy"] = {"initial_J": float(e[0]), "final_J": float(e[-1]),
                      "largest_rise_over_initial": float(np.max(e - e[0]) / scale),
                      "largest_step_rise_over_initial": float(np.max(np.diff(e), initial=0.0) / scale),
-                     "n_water_min": int(np.min(series["n_water"])),
-                     "n_water_max": int(np.max(series["n_water"]))}
+                     **{f"{name}_{k}": int(f(series[name])) for name in series
+                        if name.startswith("n_") for k, f in (("min", np.min), ("max", np.max))}}
     return out
 
 
@@ -160,4 +243,17 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
             run_dir / "front.png", series,
             {Path(r).stem: load_series(r) for r in v.front.references},
             f"{cfg.case.name}: surge front"))
+    if v.soil_collapse is not None:
+        from . import soil
+
+        sc = cfg.validation.soil_collapse
+        frame = last_frame(run_dir)
+        x, strain = frame["x"], frame["plastic_strain"]
+        written.append(plots.plot_soil_collapse(
+            run_dir / "soil_collapse.png", x, strain, load_points(sc.surface),
+            load_points(sc.failure_line),
+            soil.surface_profile(x, cfg.numerics.dx, origin_x=sc.origin_x),
+            soil.failure_line(x, strain, cfg.numerics.dx, sc.plastic_strain_threshold,
+                              origin_x=sc.origin_x),
+            f"{cfg.case.name}: t = {float(frame['time']):.2f} s, {label}", cfg.numerics.dx))
     return written

@@ -1,4 +1,5 @@
-"""Validation figures: wall pressure, surge front and convergence, written as PNG files.
+"""Validation figures: wall pressure, surge front, convergence and the soil collapse's final
+state, written as PNG files.
 
 Figures are built with matplotlib's object API (``Figure`` with the Agg canvas), not pyplot, so
 no global backend is set or needed: the functions run headless, in tests and on servers, and
@@ -11,6 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
@@ -144,4 +146,79 @@ def plot_convergence(
         ax.loglog(dx, err, marker="o", label=label)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def _xy(points: ArrayLike | Series) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) of points given as an (N, 2) array or as a pair (x, y)."""
+    if isinstance(points, tuple) and len(points) == 2:
+        return np.asarray(points[0], dtype=float), np.asarray(points[1], dtype=float)
+    arr = np.asarray(points, dtype=float).reshape(-1, 2)
+    return arr[:, 0], arr[:, 1]
+
+
+PLASTIC_STRAIN_FLOOR = 1e-3   # the bottom of the soil plot's log colour scale
+
+
+def plot_soil_collapse(
+    path: str | pathlib.Path,
+    x: ArrayLike,
+    plastic_strain: ArrayLike,
+    surface_ref: ArrayLike | Series,
+    failure_ref: ArrayLike | Series,
+    sim_surface: Series,
+    sim_failure: Series,
+    title: str,
+    dx: float,
+) -> pathlib.Path:
+    """Final state of the soil collapse against Bui et al. 2008.
+
+    Particles are small points coloured by accumulated plastic strain (colour bar, on a log
+    scale from PLASTIC_STRAIN_FLOOR to the 99th percentile so a few heavily sheared grains do
+    not wash out the rest), drawn about one spacing ``dx`` wide. Bui's surface and failure line ((N, 2) arrays
+    or (x, y) pairs) are markers; the simulated surface and failure line (bin centres and
+    heights, as ``validation.soil`` returns them, NaN breaking the line) are lines. Axes in m,
+    equal aspect, the back wall and floor drawn at x = 0 and y = 0. Returns the PNG path.
+    """
+    pts = np.asarray(x, dtype=float).reshape(-1, 2)
+    strain = np.asarray(plastic_strain, dtype=float)
+    fig = Figure(figsize=(10.0, 3.2))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.set_title(title)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+
+    sx, sy = _xy(surface_ref)
+    fx, fy = _xy(failure_ref)
+    x_hi = max(float(np.max(pts[:, 0], initial=0.0)), float(np.max(sx, initial=0.0))) + 2.0 * dx
+    y_hi = max(float(np.max(pts[:, 1], initial=0.0)), float(np.max(sy, initial=0.0))) + 2.0 * dx
+    x_lo = min(0.0, float(np.min(pts[:, 0], initial=0.0))) - 2.0 * dx
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(-2.0 * dx, y_hi)
+    ax.set_aspect("equal")
+
+    # Marker area in points² for a dot about dx across at the figure's scale.
+    width_pt = 0.8 * fig.get_figwidth() * 72.0
+    size = max(0.3, (0.8 * dx * width_pt / (x_hi - x_lo)) ** 2)
+    # A log scale: the wedge that never yielded (below 1e-2) and the mass that slid (around
+    # 1) differ by decades, and the failure line's threshold lies between them.
+    vmax = float(np.percentile(strain, 99)) if strain.size else 1.0
+    norm = LogNorm(vmin=PLASTIC_STRAIN_FLOOR, vmax=max(vmax, 10.0 * PLASTIC_STRAIN_FLOOR))
+    dots = ax.scatter(pts[:, 0], pts[:, 1], c=np.maximum(strain, PLASTIC_STRAIN_FLOOR), s=size,
+                      cmap="viridis", norm=norm, linewidths=0, rasterized=True)
+    fig.colorbar(dots, ax=ax, label="accumulated plastic strain", fraction=0.03, pad=0.02)
+
+    ax.plot([0.0, 0.0], [0.0, y_hi], color="k", linewidth=2.0)
+    ax.plot([x_lo, x_hi], [0.0, 0.0], color="k", linewidth=1.0)
+    ax.plot(sx, sy, linestyle="none", marker="o", markersize=4, markerfacecolor="none",
+            color="tab:red", label="Bui et al. 2008: surface")
+    ax.plot(fx, fy, linestyle="none", marker="s", markersize=4, markerfacecolor="none",
+            color="tab:orange", label="Bui et al. 2008: failure line")
+    ax.plot(np.asarray(sim_surface[0]), np.asarray(sim_surface[1]), color="tab:red",
+            linewidth=1.2, label="SPH surface")
+    ax.plot(np.asarray(sim_failure[0]), np.asarray(sim_failure[1]), color="tab:orange",
+            linewidth=1.2, linestyle="--", label="SPH failure line")
+    ax.legend(fontsize="small", loc="upper right")
     return _save(fig, path)
