@@ -55,7 +55,8 @@ def test_shipped_config_loads(path):
     assert cfg.case.name == path.stem
     assert cfg.numerics.dx > 0
     assert len(cfg.bodies) >= 1
-    assert cfg.materials.water is not None
+    for phase in {b.phase for b in cfg.bodies}:
+        assert getattr(cfg.materials, phase) is not None
 
 
 def test_dam_break_values_and_defaults():
@@ -95,7 +96,7 @@ def test_resolved_config_round_trips_through_toml(path):
     assert again == cfg
     # The resolved config holds every key, defaults included, so it is a fixed point.
     assert dumps(config_to_dict(again)) == text
-    assert "h_over_dx" in text and "sound_speed" in text
+    assert "h_over_dx" in text and ("sound_speed" in text or "youngs_modulus" in text)
 
 
 # ---------------------------------------------------------------- bad inputs
@@ -486,3 +487,58 @@ def test_a_sensor_of_finite_size_samples_the_centres_of_its_face():
     np.testing.assert_allclose(points[:, 1], 0.16 - 0.009 * (np.arange(10) + 0.5))
     point = next(p for p in cfg.probes if p.name == "P1_point")
     assert point.points() == [(3.22, 0.16)]
+
+
+# ---------------------------------------------------------------- soil inputs
+def _soil_raw():
+    return tomllib.loads((REPO / "configs" / "soil_collapse.toml").read_text(encoding="utf-8"))
+
+
+SOIL_BAD_INPUTS = [
+    ("missing Young's modulus", _del("materials", "soil", "youngs_modulus"),
+     "materials.soil.youngs_modulus", "(missing)", "Young's modulus E, Pa"),
+    ("Poisson's ratio of 0.5", _set("materials", "soil", "poisson_ratio", value=0.5),
+     "materials.soil.poisson_ratio", "0.5", "a Poisson's ratio in [0, 0.5)"),
+    ("negative cohesion", _set("materials", "soil", "cohesion", value=-1.0),
+     "materials.soil.cohesion", "-1.0", "a cohesion ≥ 0 in Pa"),
+    ("no strength at all", _set("materials", "soil", "friction_angle", value=0.0),
+     "materials.soil.cohesion", "0.0", "a cohesion > 0 when friction_angle = 0"),
+    ("friction angle of 90°", _set("materials", "soil", "friction_angle", value=90.0),
+     "materials.soil.friction_angle", "90.0", "a friction angle in degrees, in [0, 90)"),
+    ("dilatancy above friction", _set("materials", "soil", "dilatancy_angle", value=25.0),
+     "materials.soil.dilatancy_angle", "25.0", "[0, friction_angle = 19.8]"),
+    ("unknown K0 rule", _set("materials", "soil", "at_rest_ratio", value="jacky"),
+     "materials.soil.at_rest_ratio", "'jacky'", "did you mean 'jaky'?"),
+    ("unknown stress diffusion", _set("numerics", "stress_diffusion", value="feng"),
+     "numerics.stress_diffusion", "'feng'", "one of 'none', 'feng2021'"),
+    ("negative zeta", _set("numerics", "zeta", value=-0.1),
+     "numerics.zeta", "-0.1", "ζ ≥ 0"),
+    ("soil bodies without [materials.soil]", _del("materials", "soil"),
+     "materials.soil", "None", "a [materials.soil] table: the scene has soil bodies"),
+    ("water beside soil, before the coupling exists",
+     _both(_set("materials", "water", value={"density": 1000.0, "dynamic_viscosity": 1e-3}),
+           lambda raw: raw["bodies"].append({"name": "pool", "phase": "water",
+                                             "min": [0.3, 0.0], "max": [0.4, 0.05]})),
+     "bodies", "['soil', 'water']", "the fluid–soil coupling (E28–E29), which is not built yet"),
+    ("failure-line reference that does not exist",
+     _set("validation", "soil_collapse", "failure_line", value="soil_collapse_bui2008/nope.csv"),
+     "validation.soil_collapse.failure_line", "'soil_collapse_bui2008/nope.csv'",
+     "a file inside taichi_sph/reference/"),
+    ("soil validation without frames", _set("run", "output_interval", value=0.0),
+     "run.output_interval", "0.0", "validation.soil_collapse reads the run's final frame"),
+    ("failure-line threshold of 0",
+     _set("validation", "soil_collapse", "plastic_strain_threshold", value=0.0),
+     "validation.soil_collapse.plastic_strain_threshold", "0.0", "a plastic strain > 0"),
+]
+
+
+@pytest.mark.parametrize("mutate, key, shown, phrase", [row[1:] for row in SOIL_BAD_INPUTS],
+                         ids=[row[0] for row in SOIL_BAD_INPUTS])
+def test_bad_soil_input_is_rejected_naming_the_key(mutate, key, shown, phrase):
+    raw = _soil_raw()
+    mutate(raw)
+    with pytest.raises(ConfigError) as info:
+        config_from_dict(raw, source="soil_collapse.toml")
+    message = str(info.value)
+    assert info.value.key == key, message
+    assert shown in message and phrase in message, message

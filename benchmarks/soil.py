@@ -1,0 +1,190 @@
+"""Run time against error for the soil: the benchmark behind benchmarks/RESULTS_soil.md.
+
+Runs, each as ``taichi-sph run`` would (a run folder per case under benchmarks/out/, ignored
+by git), and tables wall time, particle-steps per second and the error against the reference:
+
+- the soil collapse (paper case 3.2, configs/soil_collapse.toml) at Δx = 5, 2.5 and 1.25 mm
+  against Bui et al. 2008: final surface RMSE (E34), run-out toe, failure line (RMSE and
+  mean distance; its plastic-strain threshold read at 0.03, 0.1 and 0.3 too), and the time
+  the kinetic energy falls below 1% of its peak;
+- the same at Δx = 2.5 mm without the stress diffusion (E24–E27);
+- the geostatic layer (configs/checks/geostatic_layer.toml, H/Δx = 40) with and without it:
+  largest speed, σ_yy against -ρ g (depth), the lateral ratio against ν/(1-ν);
+- for every row, the stress noise: the RMS of each particle's σ_yy less its neighbours'
+  mean within 2h, over ρ g H (validation.soil.stress_roughness), at the last frame and, for
+  the collapse, at t = 0.2 s while it runs.
+
+    python benchmarks/soil.py              # everything (about 10 min on 2 cores)
+    python benchmarks/soil.py --quick      # Δx = 5 mm only, written under benchmarks/out/
+    python benchmarks/soil.py --table-only # rewrite RESULTS_soil.md from the last results
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.config import load_config  # noqa: E402
+from taichi_sph.driver import run_case  # noqa: E402
+from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
+from taichi_sph.validation import soil  # noqa: E402
+from taichi_sph.validation.reference import load_points  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "out"
+COLLAPSE, LAYER = "configs/soil_collapse.toml", "configs/checks/geostatic_layer.toml"
+NO_DIFFUSION = ["numerics.stress_diffusion=none"]
+THRESHOLDS = (0.03, 0.1, 0.3)       # the failure line's plastic-strain threshold, read at
+RUNNING_FRAME_T = 0.2               # s: the collapse's stress noise is read here as well
+
+
+def cases(quick: bool):
+    ladder = (0.005,) if quick else (0.005, 0.0025, 0.00125)
+    out = [(f"soil_collapse dx={dx * 1e3:g}mm", COLLAPSE, [f"numerics.dx={dx}"]) for dx in ladder]
+    if not quick:
+        out.append(("soil_collapse dx=2.5mm, no stress diffusion", COLLAPSE,
+                    ["numerics.dx=0.0025", *NO_DIFFUSION]))
+        out += [("geostatic_layer H/dx=40", LAYER, []),
+                ("geostatic_layer H/dx=40, no stress diffusion", LAYER, NO_DIFFUSION)]
+    return out
+
+
+def _frame_at(run_dir: Path, t: float):
+    """The saved frame nearest to time t."""
+    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
+    times = [float(np.load(f)["time"]) for f in frames]
+    return np.load(frames[int(np.argmin(np.abs(np.array(times) - t)))])
+
+
+def _noise(cfg, frame, height):
+    scale = cfg.materials.soil.density * 9.81 * height
+    h = cfg.numerics.h_over_dx * cfg.numerics.dx
+    return soil.stress_roughness(frame["x"], frame["sigma"][:, 1, 1], 2.0 * h, scale)
+
+
+def run_one(label, config, overrides):
+    cfg = load_config(ROOT / config, overrides)
+    out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "").replace("=", "")
+    start = time.perf_counter()
+    try:
+        s = run_case(cfg, out, progress=False).summary
+    except InstabilityError as err:
+        s = json.loads((out / "summary.json").read_text())
+        print(f"{label}: {err}", flush=True)
+    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
+           "soil": s["counts"]["soil"], "walls": s["counts"]["walls"], "steps": s["steps"],
+           "simulated_s": s["simulated_time_s"],
+           "compile_s": s["wall_time_s"]["compile_and_first_step"],
+           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
+           "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
+           "message": s.get("message", ""), "metrics": s["metrics"],
+           "run_dir": str(out.relative_to(ROOT))}
+    last = _frame_at(out, s["simulated_time_s"])
+    if cfg.validation.soil_collapse is not None:
+        sc = cfg.validation.soil_collapse
+        surface, failure = load_points(sc.surface), load_points(sc.failure_line)
+        row["failure_line_by_threshold"] = {
+            str(th): soil.compare_soil_collapse(last["x"], last["plastic_strain"], cfg.numerics.dx,
+                                                surface, failure, plastic_threshold=th)
+            for th in THRESHOLDS}
+        row["noise_final"] = _noise(cfg, last, 0.1)
+        row["noise_running"] = _noise(cfg, _frame_at(out, RUNNING_FRAME_T), 0.1)
+    else:
+        row["noise_final"] = _noise(cfg, last, cfg.validation.geostatic.depth)
+    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
+          flush=True)
+    return row
+
+
+def _f(x, fmt="{:.3f}"):
+    return "–" if x is None else fmt.format(x)
+
+
+def write_table(rows, path: Path, command: str):
+    lines = ["# Benchmark results: soil", "",
+             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
+             f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. Wall time of "
+             "the stepping loop; compile time (first step included) apart. Particle-steps/s "
+             "count soil particles only (walls are extra work). The water's table is "
+             "RESULTS.md.", "",
+             "## Run time against error: soil collapse (paper 3.2) against Bui et al. 2008", "",
+             "Final state at t = 1 s. Surface: RMSE (E34) of the height at Bui's 23 points; toe: "
+             "the end of the run of non-empty Δx bins from the back wall, against Bui's last "
+             "point (0.442 m). Failure line: the top of the particles whose accumulated plastic "
+             "strain is at most 0.1, RMSE at Bui's points and mean distance of his 9 points to "
+             "it; the mean distance at thresholds 0.03 and 0.3 shows how much the choice moves "
+             "it. At rest: the time the kinetic energy falls below 1% of its peak. Stress "
+             "noise: RMS of σ_yy less its neighbours' mean within 2h, over ρ g H (H = 0.1 m), "
+             f"at t = {RUNNING_FRAME_T} s and at the end.", "",
+             "| case | soil / walls | steps | compile s | run s | M p-steps/s | surface RMSE mm | "
+             "toe mm (error) | failure line RMSE mm | failure line mean distance mm "
+             "(threshold 0.03 / 0.1 / 0.3) | KE < 1% of peak at s | stress noise "
+             f"t = {RUNNING_FRAME_T} s / end |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        m = r["metrics"].get("soil_collapse")
+        if m is None:
+            continue
+        by = r["failure_line_by_threshold"]
+        dists = " / ".join(_f(by[str(t)]["failure_line_mean_distance_m"] * 1e3, "{:.1f}")
+                           for t in THRESHOLDS)
+        lines.append(
+            f"| {r['case']} | {r['soil']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
+            f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+            f"{m['surface_rmse_m'] * 1e3:.1f} | {m['toe_x_m'] * 1e3:.1f} "
+            f"({m['toe_error_m'] * 1e3:+.1f}) | {m['failure_line_rmse_m'] * 1e3:.1f} | {dists} | "
+            f"{_f(m['rest_1pc_time_s'], '{:.2f}')} | {r['noise_running']['rms']:.4f} / "
+            f"{r['noise_final']['rms']:.4f} |")
+    lines += ["", "## Geostatic layer (H = 0.2 m, H/Δx = 40, 1 s)", "",
+              "Away from the side walls by 3Δx and below the top 3 layers: the largest layer "
+              "error of σ_yy against -ρ g (depth), the lateral ratio σ_xx/σ_yy against the "
+              "elastic K0 = ν/(1-ν) = 0.538, the largest speed over the run, the stress noise "
+              "(as above, over ρ g H) at the end.", "",
+              "| case | soil / walls | steps | run s | M p-steps/s | max speed / sqrt(gH) | "
+              "σ_yy layer error max (mean) | σ_xx/σ_yy mean (max error) | σ_zz/σ_yy mean | "
+              "stress noise |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        g = r["metrics"].get("geostatic")
+        if g is None:
+            continue
+        lines.append(
+            f"| {r['case']} | {r['soil']} / {r['walls']} | {r['steps']} | {r['run_s']:.1f} | "
+            f"{r['particle_steps_per_s'] / 1e6:.2f} | {g['max_speed_over_sqrt_gH']:.1e} | "
+            f"{g['layer_sigma_yy_max_rel_error'] * 100:.2f}% "
+            f"({g['layer_sigma_yy_mean_rel_error'] * 100:.2f}%) | "
+            f"{g['lateral_ratio_xx_mean']:.3f} ({g['lateral_ratio_xx_max_rel_error'] * 100:.1f}%) "
+            f"| {g['lateral_ratio_zz_mean']:.3f} | {r['noise_final']['rms']:.5f} |")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="Δx = 5 mm only, under benchmarks/out/")
+    ap.add_argument("--table-only", action="store_true",
+                    help="rewrite RESULTS_soil.md from results_soil.json without running")
+    args = ap.parse_args()
+    where = OUT if args.quick else ROOT / "benchmarks"
+    results = where / ("results_soil_quick.json" if args.quick else "results_soil.json")
+    table = where / ("RESULTS_soil_quick.md" if args.quick else "RESULTS_soil.md")
+    command = "python benchmarks/soil.py" + (" --quick" if args.quick else "")
+    where.mkdir(parents=True, exist_ok=True)
+    if args.table_only:
+        rows = json.loads(results.read_text())
+    else:
+        rows = [run_one(*c) for c in cases(args.quick)]
+        results.write_text(json.dumps(rows, indent=2, default=float))
+    write_table(rows, table, command)
+    print(table.read_text())
+
+
+if __name__ == "__main__":
+    main()
