@@ -32,6 +32,7 @@ ParticleShifting = Literal["none", "sun2017"]
 WallContinuity = Literal["standard", "renormalised"]
 ProbeQuantity = Literal["pressure", "wall_force"]
 StressDiffusion = Literal["none", "feng2021"]
+StressDiffusionRegion = Literal["interior", "everywhere"]
 AtRestRatio = Literal["jaky", "elastic"]
 ProbeInterpolation = Literal["shepard", "linear"]
 RenderBackend = Literal["auto", "ggui", "headless"]
@@ -162,6 +163,16 @@ class NumericsConfig:
         "diffuses each particle's stress towards its soil neighbours', less the geostatic "
         "difference, so a settled layer is left alone) or none", "feng2021")
     zeta: float = doc("ζ of the stress diffusion term E24 (the paper: 0.1)", 0.1)
+    stress_diffusion_region: StressDiffusionRegion = doc(
+        "where the stress diffusion acts: interior (the default: only on particles whose "
+        "kernel is whole, no ghost within 2h and a Shepard sum of at least 0.95, so not on the "
+        "rows next to a wall or a free surface) or everywhere (E24 as written). At a wall or a "
+        "free surface the sum is one-sided, and it pulls the stress there towards the "
+        "geostatic differences of the soil inside, which a slope or a standing face in "
+        "equilibrium does not have: everywhere, the soil on the floor under the collapse's "
+        "run-out gives way (its lowest particle sinks about 1.5 mm in 1 s at every "
+        "resolution, through the first ghost row at Δx = 1.25 mm) and a cohesive column's "
+        "face creeps (5.6 mm in 1 s); see benchmarks/RESULTS_soil.md", "interior")
 
 
 @dataclass(frozen=True, kw_only=True)

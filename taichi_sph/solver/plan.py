@@ -108,7 +108,9 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                  "strain rate and spin (E21–E22)",
                  "Drucker–Prager stress rate with the Jaumann terms (E14–E20)"]
         if stress_diffusion != "none":
-            terms.append(f"stress diffusion, {stress_diffusion} (E24–E27)")
+            terms.append(f"stress diffusion, {stress_diffusion} (E24–E27), "
+                         + ("where the kernel is whole" if n.stress_diffusion_region == "interior"
+                            else "everywhere"))
         if has_walls:
             terms.append("ghost walls (no slip)")
         passes.append(Pass("soil_rates", "one fused neighbour loop: " + ", ".join(terms)))

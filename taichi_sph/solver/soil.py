@@ -21,6 +21,12 @@ from ..core.particles import ParticleSet
 from ..physics import boundary, fluid
 from ..physics import soil as model
 
+# With stress_diffusion_region = "interior", a particle takes the stress diffusion only where
+# its kernel is whole: no ghost within 2h and Σ_j W_ij V_j (itself included) at least this,
+# which a lattice reaches one row below a free surface (0.996 for the cubic spline at
+# h = 1.2 Δx) and the surface row does not (0.78). There the sum E24 is one-sided.
+FULL_SUPPORT = 0.95
+
 
 @ti.data_oriented
 class SoilPhase:
@@ -31,6 +37,9 @@ class SoilPhase:
         self.sim, self.real, self.constants = sim, real, k
         self.has_walls = plan.has_walls
         self.diffusion = plan.stress_diffusion == "feng2021"
+        # numerics.stress_diffusion_region = "interior": the term only where the kernel is
+        # whole (no ghost within 2h, Shepard sum at least FULL_SUPPORT)
+        self.interior_only = cfg.numerics.stress_diffusion_region == "interior"
         self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
         soil = cfg.materials.soil
         self.params = ti.Struct.field({
@@ -145,7 +154,8 @@ class SoilPhase:
         (E3–E6) with the soil's sound speed c_s0 and its own α_Π, β_Π, the SPH velocity
         gradient that gives the strain rate and spin (E21–E22), and, among soil particles
         only, the stress diffusion (E24–E26: 2 ζ h c_s0 Σ_j Γ_ij [(x_j - x_i)·∇_i W_ij /
-        (r² + 0.01 h²)] V_j, Γ_ij the stress difference less the geostatic one). The ghosts
+        (r² + 0.01 h²)] V_j, Γ_ij the stress difference less the geostatic one; with
+        ``stress_diffusion_region = "interior"`` only where the kernel is whole). The ghosts
         (no slip, with their interpolated stress) enter the continuity, momentum,
         viscosity and velocity gradient. Then the Drucker–Prager stress rate with the
         Jaumann terms (E14–E20, physics.soil.stress_rate) plus the diffusion."""
@@ -164,6 +174,8 @@ class SoilPhase:
             grad_v = ti.Matrix.zero(self.real, 2, 2)
             diffusion = ti.Matrix.zero(self.real, 2, 2)
             diffusion_zz = 0.0
+            shepard = sim.w(0.0, sim.h) * sp.mass[i] / rho_i    # Σ_j W_ij V_j, i included
+            whole_kernel = True
             for dy in range(-sim.grid.reach, sim.grid.reach + 1):
                 begin, end = sp.cells.row_range(cx, cy, dy)
                 for j in range(begin, end):
@@ -181,6 +193,8 @@ class SoilPhase:
                                                   0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
                         acc -= mass_j * pi_ij * grad_w
                         grad_v += fluid.velocity_gradient_term(volume_j, -v_ij, grad_w)
+                        if ti.static(self.diffusion and self.interior_only):
+                            shepard += sim.w(ti.sqrt(r2), sim.h) * volume_j
                         if ti.static(self.diffusion):
                             geo, geo_zz = model.geostatic_difference(x_ij, gravity, prm.rho0,
                                                                      prm.k0)
@@ -207,14 +221,19 @@ class SoilPhase:
                                                       prm.beta)
                             acc -= mass_g * pi_ig * grad_w
                             grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
+                            whole_kernel = False
             strain_rate, spin = model.strain_rate_and_spin(grad_v)
             rate, rate_zz, lam = model.stress_rate(
                 sigma_i, sigma_zz_i, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,
                 prm.alpha_phi, prm.k_c, prm.sin_psi)
             if ti.static(self.diffusion):
-                scale = 2.0 * prm.zeta * sim.h * prm.sound_speed
-                rate += scale * diffusion
-                rate_zz += scale * diffusion_zz
+                apply = True
+                if ti.static(self.interior_only):
+                    apply = whole_kernel and shepard >= FULL_SUPPORT
+                if apply:
+                    scale = 2.0 * prm.zeta * sim.h * prm.sound_speed
+                    rate += scale * diffusion
+                    rate_zz += scale * diffusion_zz
             sp.dv[i] = acc
             sp.drho[i] = drho
             sp.dsigma[i] = rate

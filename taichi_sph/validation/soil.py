@@ -134,6 +134,27 @@ def runout_toe(x: ArrayLike, dx: float, origin_x: float = 0.0) -> float:
     return origin_x + n * dx if n else math.nan
 
 
+RUNOUT_FRACTIONS = (0.95, 0.99)   # the run-out is read where these fractions of the soil lie
+
+
+def runout_quantiles(x: ArrayLike, fractions=RUNOUT_FRACTIONS) -> list[float]:
+    """The run-out as mass quantiles: the x left of which these fractions of the particles
+    (of equal mass) lie. Unlike the toe, a sheet one particle thick that slides on ahead, or
+    a gap in it, moves these only by the little mass it holds."""
+    return [float(np.quantile(_positions(x)[:, 0], f)) for f in fractions]
+
+
+def reference_runout_quantiles(surface_ref: RefPoints, fractions=RUNOUT_FRACTIONS) -> list[float]:
+    """The same quantiles of a measured surface: the x left of which these fractions of the
+    area under it (trapezoids between its points, from its first point to its last) lie."""
+    surf = _reference_points(surface_ref, "surface_ref")
+    if len(surf) < 2:
+        return [math.nan for _ in fractions]
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (surf[1:, 1] + surf[:-1, 1])
+                                            * np.diff(surf[:, 0]))])
+    return [float(np.interp(f * area[-1], area, surf[:, 0])) for f in fractions]
+
+
 def failure_line(x: ArrayLike, plastic_strain: ArrayLike, dx: float, threshold: float,
                  origin_x: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The top of the wedge that never yielded, on the bins of :func:`surface_profile`.
@@ -215,6 +236,9 @@ def compare_soil_collapse(x: ArrayLike, plastic_strain: ArrayLike, dx: float,
       run-out that falls short is penalised.
     - ``toe_x_m``: :func:`runout_toe`; ``toe_reference_x_m``: the largest x of the reference
       surface (its last point); ``toe_error_m`` = sim - ref.
+    - ``runout_x95_m``, ``runout_x99_m`` (:func:`runout_quantiles`), against the same
+      quantiles of the area under the measured surface (``..._reference_m``) and their
+      ``..._error_m``; ``front_x_m``, the farthest particle plus Δx/2.
     - ``failure_line_rmse_m``: E34 RMSE of the :func:`failure_line` height (non-yielded:
       plastic strain <= ``plastic_threshold``), linearly interpolated between the two bin
       centres bracketing each reference point, at the ``failure_line_points`` reference points
@@ -247,7 +271,13 @@ def compare_soil_collapse(x: ArrayLike, plastic_strain: ArrayLike, dx: float,
     distance = _polyline_distance(fail, f_centres, f_heights)
 
     toe_ref = float(np.max(surf[:, 0])) if len(surf) else math.nan
+    runout = dict(zip(("95", "99"), runout_quantiles(pts)))
+    runout_ref = dict(zip(("95", "99"), reference_runout_quantiles(surf)))
     return {
+        **{f"runout_x{q}_m": runout[q] for q in runout},
+        **{f"runout_x{q}_reference_m": runout_ref[q] for q in runout_ref},
+        **{f"runout_x{q}_error_m": runout[q] - runout_ref[q] for q in runout},
+        "front_x_m": float(np.max(pts[:, 0]) + 0.5 * dx) if len(pts) else math.nan,
         "surface_rmse_m": rmse(sim_surface, surf[:, 1]),
         "surface_max_abs_error_m": (float(np.max(np.abs(surface_error))) if len(surf)
                                     else math.nan),

@@ -41,17 +41,19 @@ def test_a_geostatic_layer_stays_at_rest_with_its_stress(tmp_path, diffusion):
 def test_the_soil_column_collapses_onto_buis_surface_and_comes_to_rest(tmp_path):
     """Δx = 5 mm (800 particles), the paper's material, 1 s: the kinetic energy falls below
     1% of its peak before 0.8 s (Bui: at rest by about 0.6 s), the final surface is within
-    6 mm RMSE of Bui's (a bit over one spacing; 3.4 mm at Δx = 2.5 mm), the toe within 3 cm
-    of his 0.442 m (an eighth of the 0.24 m run-out past the column; 5 mm at Δx = 2.5 mm and
-    18 mm here, the coarse column runs further) and the failure line within 3 spacings of
-    Bui's on average; mass is exact and the energy never rises."""
+    6 mm RMSE of Bui's (a bit over one spacing; 3.4 mm at Δx = 2.5 mm), 95% of the soil lies
+    within 0.30–0.38 m of the wall (Bui's profile: 0.32 m; 0.35 m here and at finer
+    spacings: the simulated mass runs out further), the failure line within 3 spacings of
+    Bui's on average, the floor holds (the lowest particle stays above a quarter spacing);
+    mass is exact and the energy never rises."""
     s = _run(tmp_path, "configs/soil_collapse.toml", ["numerics.dx=0.005"])
     assert s["status"] == "completed"
     m = s["metrics"]["soil_collapse"]
     assert m["rest_1pc_time_s"] is not None and m["rest_1pc_time_s"] < 0.8
     assert m["final_kinetic_over_peak"] < 1e-3
     assert m["surface_rmse_m"] < 0.006
-    assert abs(m["toe_error_m"]) < 0.03
+    assert 0.30 < m["runout_x95_m"] < 0.38
+    assert m["runout_x95_reference_m"] == pytest.approx(0.320, abs=1e-3)
     assert m["failure_line_mean_distance_m"] < 3 * 0.005
     assert s["metrics"]["energy"]["largest_rise_over_initial"] < 1e-4
     assert (tmp_path / "run" / "frames").is_dir()
@@ -59,20 +61,19 @@ def test_the_soil_column_collapses_onto_buis_surface_and_comes_to_rest(tmp_path)
     assert str(frame["phase"]) == "soil"
     assert frame["sigma"].shape == (800, 2, 2)
     assert np.all(frame["plastic_strain"] >= 0)
-    assert np.all(frame["x"][:, 1] > 0) and np.all(frame["x"][:, 0] > 0)
+    assert np.all(frame["x"][:, 1] > 0.25 * 0.005) and np.all(frame["x"][:, 0] > 0)
 
 
-@pytest.mark.parametrize("diffusion, largest_move", [("feng2021", 2.0), ("none", 0.1)])
+@pytest.mark.parametrize("diffusion, largest_move", [("feng2021", 0.5), ("none", 0.1)])
 def test_a_cohesive_column_stands(tmp_path, diffusion, largest_move):
     """c = 2 kPa (critical height 0.43 m) holds the 0.1 m face, where the cohesionless
     column runs out past 0.4 m: after 0.5 s at Δx = 5 mm no particle has more than a trace of
-    plastic strain (under 1%; 0.3% at the face's top corner without the stress diffusion,
-    where the cohesionless column's sliding mass reaches 1 and more) and the face is within a
-    spacing of where it was. Without the stress diffusion nothing moves a tenth of a
-    spacing (0.17 mm at 1 s); with it the foot of the face creeps along the floor (3.3 mm at
-    0.5 s, 5.6 mm at 1 s, no yield): E24–E26 keep pulling σ towards the geostatic
-    differences, which a free face in equilibrium does not have (σ_xx = 0 on it), and the
-    one-sided sum at the face feeds it (benchmarks/RESULTS_soil.md)."""
+    plastic strain (under 3%: 0.7% at the face here, 2% at Δx = 2.5 mm, where the
+    cohesionless column's sliding mass reaches 1 and more) and the face is within a spacing
+    of where it was. Without the stress diffusion nothing moves a tenth of a spacing (0.17 mm
+    at 1 s). With it the face's foot creeps, slowing (1.1 mm at 0.5 s, 1.5 mm at 1 s): E24–E26
+    pull σ towards the geostatic differences, which a standing face does not have; applied
+    everywhere, one-sided on the face, it creeps 5.6 mm in 1 s (benchmarks/RESULTS_soil.md)."""
     s = _run(tmp_path, "configs/soil_collapse_cohesive.toml",
              ["numerics.dx=0.005", "run.end_time=0.5", "run.output_interval=0.25",
               f"numerics.stress_diffusion={diffusion}"])
@@ -80,7 +81,7 @@ def test_a_cohesive_column_stands(tmp_path, diffusion, largest_move):
     frame = np.load(sorted((tmp_path / "run" / "frames").glob("frame_*.npz"))[-1])
     moved = np.linalg.norm(frame["displacement"], axis=1)
     assert moved.max() < largest_move * 0.005
-    assert frame["plastic_strain"].max() < 0.01
+    assert frame["plastic_strain"].max() < 0.03
     assert frame["x"][:, 0].max() < 0.2 + 0.005
 
 

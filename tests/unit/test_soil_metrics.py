@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from taichi_sph.validation import plots
+from taichi_sph.validation import plots, soil
 from taichi_sph.validation.soil import (
     COLUMN_HEIGHT,
     COLUMN_LENGTH,
@@ -257,3 +257,19 @@ def test_the_soil_collapse_figure_is_written(tmp_path):
     assert out == tmp_path / "fig" / "soil.png"
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_runout_quantiles_of_a_block_and_of_a_measured_profile():
+    """A uniform block 0.2 m long has 95% of its mass left of 0.19 m (to a spacing), and the
+    area under a measured triangle from height 0.1 at x = 0 to 0 at x = 0.4 has 95% left of
+    0.4 (1 - sqrt(0.05)) = 0.3106 m; a sheet of a few particles ahead moves neither much."""
+    dx = 0.0025
+    block = lattice(80, 40, dx)
+    x95, x99 = soil.runout_quantiles(block)
+    assert x95 == pytest.approx(0.19, abs=dx) and x99 == pytest.approx(0.198, abs=dx)
+    tri = np.column_stack([np.linspace(0, 0.4, 41), np.linspace(0.1, 0.0, 41)])
+    r95, r99 = soil.reference_runout_quantiles(tri)
+    assert r95 == pytest.approx(0.4 * (1 - np.sqrt(0.05)), rel=1e-3)
+    assert r99 == pytest.approx(0.4 * (1 - np.sqrt(0.01)), rel=1e-3)
+    sheet = np.column_stack([np.arange(0.2, 0.3, dx) + dx / 2, np.full(40, dx / 2)])
+    assert soil.runout_quantiles(np.vstack([block, sheet]))[0] == pytest.approx(x95, abs=2 * dx)
