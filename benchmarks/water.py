@@ -329,7 +329,8 @@ def write_table(rows, path: Path, command: str):
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
              f"{len(__import__('os').sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. "
              "Wall time of the stepping loop; compile time (first step included) apart. "
-             "Particle-steps/s count water particles only (walls are extra work).", "",
+             "Particle-steps/s count water particles only (walls are extra work). The soil's "
+             "table is [RESULTS_soil.md](RESULTS_soil.md) (`python benchmarks/soil.py`).", "",
              "## Run time against error: water", "",
              "Dam break (paper 3.1) against Buchner 2002: P1 is the paper's 90 mm sensor on the "
              "right wall, its face from y = 0.160 down to 0.070 m (Marrone et al. 2011's set-up); "

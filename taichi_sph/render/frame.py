@@ -61,10 +61,12 @@ def make_view(opts: RenderConfig, points: np.ndarray, dx: float) -> View:
 
 def default_range(cfg: SceneConfig) -> dict[str, tuple[float, float]]:
     """Physical colour bar ranges (in the shown units) for a scene: ρgH of its tallest body
-    for pressures, sqrt(2gH) for speed."""
+    for pressures and stresses (ρ the water's, or the soil's in a soil scene), sqrt(2gH) for
+    speed."""
     g = math.hypot(*cfg.numerics.gravity) or 9.81
     tallest = max((b.max[1] - b.min[1] for b in cfg.bodies), default=1.0)
-    rho = cfg.materials.water.density if cfg.materials.water is not None else 1000.0
+    phase = cfg.materials.water or cfg.materials.soil
+    rho = phase.density if phase is not None else 1000.0
     p_scale = rho * g * tallest * 1e-3              # kPa
     return {"pressure": (0.0, p_scale), "vertical_stress": (-p_scale, 0.0),
             "speed": (0.0, math.sqrt(2.0 * g * tallest)),

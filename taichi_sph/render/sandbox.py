@@ -4,9 +4,10 @@ pause, step and reset, and sliders for the constants a course would tweak.
 What a slider changes is a run-time value of the solver (its parameter struct, read by the
 kernels at every step), so it applies live and no kernel recompiles: δ of the density
 diffusion (E12), α_Π and β_Π of the artificial viscosity (E3–E6), and the time scale
-(simulated seconds per second shown). The choices frozen with ``ti.static`` at the first
-compile (kernel, diffusion variant, which terms run) are not offered. Soil constants (friction
-angle, cohesion, ζ) and the permeability join the sliders with the soil and coupling phases.
+(simulated seconds per second shown); in a soil scene ζ of the stress diffusion (E24), the
+soil's α_Π and β_Π, and its friction angle and cohesion (α_φ and k_c of E15–E16 follow). The
+choices frozen with ``ti.static`` at the first compile (kernel, diffusion variant, which terms
+run) are not offered. The permeability joins the sliders with the coupling.
 
 The picture is the same :class:`FrameRenderer` as the videos (headless rasteriser, shown with
 ``canvas.set_image``), with GGUI's widgets drawn over it; it needs a display (Xvfb will do).
@@ -36,6 +37,12 @@ class Knob:
 WATER_KNOBS = (Knob("delta", "delta, diffusion E12", 0.0, 0.5),
                Knob("alpha", "alpha, visc. E3", 0.0, 0.5),
                Knob("beta", "beta, visc. E3", 0.0, 2.0))
+SOIL_KNOBS = (Knob("zeta", "zeta, stress diff. E24", 0.0, 0.5),
+              Knob("alpha", "alpha, visc. E3", 0.0, 0.5),
+              Knob("beta", "beta, visc. E3", 0.0, 2.0),
+              Knob("friction_angle", "phi, degrees E15", 0.0, 45.0),
+              Knob("cohesion", "c, Pa E16", 0.0, 5000.0))
+STRENGTH = ("friction_angle", "cohesion")     # set through SoilPhase.set_strength
 
 
 class Sandbox:
@@ -54,11 +61,12 @@ class Sandbox:
         self.ti, self.cfg, self.log = ti, cfg, log
         self.sim = Simulation(scene, plan, real=backend["real"],
                               deterministic=backend["deterministic"])
-        self.knobs = WATER_KNOBS
+        self.phase = "soil" if plan.has_soil else "water"
+        self.knobs = SOIL_KNOBS if plan.has_soil else WATER_KNOBS
         self.time_scale = 0.25          # simulated s per shown s: slow motion by default
         self.paused = False
         self.frames = 0
-        first = Snapshot.from_arrays(0.0, "water", self.sim.water_state())
+        first = Snapshot.from_arrays(0.0, self.phase, self._state())
         self.renderer = FrameRenderer(cfg, scene.wall_x, first, backend="headless", log=log)
         self.width, self.height = self.renderer.view.width, self.renderer.view.height
         self.panel_height = 0.36
@@ -78,11 +86,24 @@ class Sandbox:
         if knob is None:
             raise KeyError(f"no sandbox constant {param!r}: expected one of "
                            f"{[k.param for k in self.knobs]}")
-        self.sim.set_params(**{param: float(np.clip(value, knob.low, knob.high))})
+        value = float(np.clip(value, knob.low, knob.high))
+        if self.phase == "water":
+            self.sim.set_params(**{param: value})
+        elif param in STRENGTH:
+            self.sim.soil.set_strength(**{param: value})
+        else:
+            self.sim.soil.set_params(**{param: value})
 
     def constant(self, param: str) -> float:
         """A knob's constant as the solver has it now."""
-        return float(getattr(self.sim.params[None], param))
+        if self.phase == "water":
+            return float(getattr(self.sim.params[None], param))
+        if param in STRENGTH:
+            return float(getattr(self.sim.soil, param))
+        return float(getattr(self.sim.soil.params[None], param))
+
+    def _state(self) -> dict:
+        return self.sim.soil_state() if self.phase == "soil" else self.sim.water_state()
 
     def toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -125,7 +146,7 @@ class Sandbox:
         self.frames += 1
 
     def draw(self) -> None:
-        snap = Snapshot.from_arrays(self.sim.time, "water", self.sim.water_state())
+        snap = Snapshot.from_arrays(self.sim.time, self.phase, self._state())
         picture = self.renderer.render(snap)
         # GGUI images are indexed (x, y) with y up.
         self.image.from_numpy(np.ascontiguousarray(

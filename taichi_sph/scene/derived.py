@@ -98,6 +98,14 @@ class SoilConstants:
     p_wave_speed: float         # sqrt((K + 4G/3)/ρ) ≥ c_s0, m/s (the time step's)
 
 
+def drucker_prager_constants(friction_angle: float, cohesion: float) -> tuple[float, float]:
+    """E15–E16, the plane-strain Drucker–Prager constants of φ (degrees) and c (Pa):
+    α_φ = tan φ / sqrt(9 + 12 tan²φ), k_c = 3 c / sqrt(9 + 12 tan²φ)."""
+    tan_phi = math.tan(math.radians(friction_angle))
+    root = math.sqrt(9.0 + 12.0 * tan_phi * tan_phi)
+    return tan_phi / root, 3.0 * cohesion / root
+
+
 def soil_constants(cfg: SceneConfig) -> SoilConstants:
     """G, K, the plane-strain Drucker–Prager constants (E15–E16), K0 and the sound speeds
     of ``materials.soil``. The time step honours the P-wave speed sqrt((K + 4G/3)/ρ) rather
@@ -107,12 +115,11 @@ def soil_constants(cfg: SceneConfig) -> SoilConstants:
     e, nu = soil.youngs_modulus, soil.poisson_ratio
     g = e / (2.0 * (1.0 + nu))
     k = e / (3.0 * (1.0 - 2.0 * nu))
-    tan_phi = math.tan(math.radians(soil.friction_angle))
-    root = math.sqrt(9.0 + 12.0 * tan_phi * tan_phi)
+    alpha_phi, k_c = drucker_prager_constants(soil.friction_angle, soil.cohesion)
     k0 = (1.0 - math.sin(math.radians(soil.friction_angle)) if soil.at_rest_ratio == "jaky"
           else nu / (1.0 - nu))
     return SoilConstants(density=soil.density, shear_modulus=g, bulk_modulus=k,
-                         alpha_phi=tan_phi / root, k_c=3.0 * soil.cohesion / root,
+                         alpha_phi=alpha_phi, k_c=k_c,
                          sin_psi=math.sin(math.radians(soil.dilatancy_angle)), k0=k0,
                          sound_speed=math.sqrt(e / soil.density),
                          p_wave_speed=math.sqrt((k + 4.0 * g / 3.0) / soil.density))

@@ -20,6 +20,7 @@ import taichi as ti
 from ..core.particles import ParticleSet
 from ..physics import boundary, fluid
 from ..physics import soil as model
+from ..scene import derived
 
 # With stress_diffusion_region = "interior", a particle takes the stress diffusion only where
 # its kernel is whole: no ghost within 2h and Σ_j W_ij V_j (itself included) at least this,
@@ -42,6 +43,7 @@ class SoilPhase:
         self.interior_only = cfg.numerics.stress_diffusion_region == "interior"
         self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
         soil = cfg.materials.soil
+        self.friction_angle, self.cohesion = soil.friction_angle, soil.cohesion
         self.params = ti.Struct.field({
             "rho0": real, "shear_modulus": real, "bulk_modulus": real, "alpha_phi": real,
             "k_c": real, "sin_psi": real, "k0": real, "sound_speed": real,
@@ -82,6 +84,17 @@ class SoilPhase:
         """Set the soil's run-time constants (G, K, α_φ, k_c, ψ, K0, speeds, α_Π, β_Π, ζ)."""
         for key, value in values.items():
             setattr(self.params[None], key, value)
+
+    def set_strength(self, friction_angle: float | None = None,
+                     cohesion: float | None = None) -> None:
+        """Set φ (degrees) and c (Pa) at run time; α_φ and k_c (E15–E16) follow. K0, which
+        made the initial state and is the stress diffusion's reference, stays."""
+        if friction_angle is not None:
+            self.friction_angle = float(friction_angle)
+        if cohesion is not None:
+            self.cohesion = float(cohesion)
+        alpha_phi, k_c = derived.drucker_prager_constants(self.friction_angle, self.cohesion)
+        self.set_params(alpha_phi=alpha_phi, k_c=k_c)
 
     def upload(self, soil) -> None:
         """The scene's initial soil (``scene.build.SoilArrays``), at rest time 0."""

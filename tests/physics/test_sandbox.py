@@ -87,3 +87,36 @@ def test_gui_without_a_display_says_so():
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "needs a display" in proc.stdout + proc.stderr
+
+
+SOIL_DRIVE = """
+import math
+from taichi_sph.config import load_config
+from taichi_sph.render.sandbox import Sandbox
+from taichi_sph.scene.derived import drucker_prager_constants
+
+cfg = load_config('configs/soil_collapse.toml', ['numerics.dx=0.01', 'render.width=480'])
+box = Sandbox(cfg)
+assert box.phase == 'soil' and [k.param for k in box.knobs][0] == 'zeta'
+box.frame(wall_dt=0.04); box.show()
+assert box.sim.time > 0.0
+box.set_constant('zeta', 0.2)
+assert abs(box.sim.soil.params[None].zeta - 0.2) < 1e-6
+box.set_constant('friction_angle', 30.0)
+box.set_constant('cohesion', 1000.0)
+a, kc = drucker_prager_constants(30.0, 1000.0)
+assert abs(box.sim.soil.params[None].alpha_phi - a) < 1e-6 * a
+assert abs(box.sim.soil.params[None].k_c - kc) < 1e-5 * kc
+assert box.constant('friction_angle') == 30.0 and box.constant('cohesion') == 1000.0
+box.frame(wall_dt=0.04); box.show()
+print('driven')
+"""
+
+
+def test_sandbox_drives_a_soil_scene_with_its_own_constants(tmp_path):
+    script = tmp_path / "drive_soil.py"
+    script.write_text(SOIL_DRIVE)
+    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
+                           str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "driven" in proc.stdout
