@@ -10,6 +10,8 @@ by git), and tables wall time, particle-steps per second and the error against t
 - the same at Δx = 2.5 mm without the stress diffusion (E24–E27), and with it applied
   everywhere as E24 is written (the default applies it only where the kernel is whole), at
   2.5 and 1.25 mm: the lowest particle's height shows whether the floor holds;
+- the collapse again at the three spacings with the soil's artificial viscosity α_Π = 0.5
+  instead of the paper's 0.1: how much of the run-out is the numerical viscosity's;
 - the cohesive column (configs/soil_collapse_cohesive.toml, c = 2 kPa) at Δx = 2.5 mm with
   the diffusion where the kernel is whole, everywhere and off: how far its face creeps;
 - the geostatic layer (configs/checks/geostatic_layer.toml, H/Δx = 40) with and without it:
@@ -18,7 +20,7 @@ by git), and tables wall time, particle-steps per second and the error against t
   mean within 2h, over ρ g H (validation.soil.stress_roughness), at the last frame and, for
   the collapse, at t = 0.2 s while it runs.
 
-    python benchmarks/soil.py              # everything (about 15 min on 2 cores)
+    python benchmarks/soil.py              # everything (about 20 min on 2 cores)
     python benchmarks/soil.py --quick      # Δx = 5 mm only, written under benchmarks/out/
     python benchmarks/soil.py --table-only # rewrite RESULTS_soil.md from the last results
 """
@@ -48,6 +50,7 @@ COLLAPSE, LAYER = "configs/soil_collapse.toml", "configs/checks/geostatic_layer.
 COHESIVE = "configs/soil_collapse_cohesive.toml"
 NO_DIFFUSION = ["numerics.stress_diffusion=none"]
 EVERYWHERE = ["numerics.stress_diffusion_region=everywhere"]
+VISCOUS = ["materials.soil.artificial_alpha=0.5"]
 THRESHOLDS = (0.03, 0.1, 0.3)       # the failure line's plastic-strain threshold, read at
 RUNNING_FRAME_T = 0.2               # s: the collapse's stress noise is read here as well
 
@@ -62,6 +65,8 @@ def cases(quick: bool):
                  ["numerics.dx=0.0025", *EVERYWHERE]),
                 ("soil_collapse dx=1.25mm, stress diffusion everywhere", COLLAPSE,
                  ["numerics.dx=0.00125", *EVERYWHERE]),
+                *[(f"soil_collapse dx={dx * 1e3:g}mm, soil α_Π = 0.5", COLLAPSE,
+                   [f"numerics.dx={dx}", *VISCOUS]) for dx in ladder],
                 ("cohesive column dx=2.5mm", COHESIVE, []),
                 ("cohesive column dx=2.5mm, stress diffusion everywhere", COHESIVE, EVERYWHERE),
                 ("cohesive column dx=2.5mm, no stress diffusion", COHESIVE, NO_DIFFUSION),

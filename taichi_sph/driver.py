@@ -218,7 +218,7 @@ def _energy(cfg: SceneConfig, plan, phase: str, state: dict) -> dict:
 # What a frame keeps of each phase (npz and VTK; the renderer reads these names).
 FRAME_FIELDS = {"water": ("x", "v", "rho", "p", "mass"),
                 "soil": ("x", "v", "rho", "mass", "sigma", "sigma_zz", "mean_stress",
-                         "sqrt_j2", "plastic_strain", "displacement")}
+                         "sqrt_j2", "plastic_strain", "displacement", "erodible")}
 
 
 def _frame_arrays(state: dict, phase: str = "water") -> dict:

@@ -204,9 +204,13 @@ class SoilConfig:
         "lateral stress ratio K0 of the geostatic state (initial stress and the stress "
         "diffusion's E26): jaky (E27, K0 = 1 - sin φ) or elastic (ν/(1-ν), the confined "
         "elastic column)", "jaky")
-    artificial_alpha: float = doc("Monaghan artificial viscosity α_Π of the soil (E3–E6, "
-                                  "with the soil's sound speed)", 0.1)
-    artificial_beta: float = doc("Monaghan artificial viscosity β_Π of the soil (E3–E6)", 0.1)
+    artificial_alpha: float = doc(
+        "Monaghan artificial viscosity α_Π of the soil (E3–E6, with the soil's sound speed "
+        "c_s0; the paper's 0.1). It sets how far the soil collapse runs out: at Δx = 2.5 mm "
+        "95% of the soil lies within 0.353 m of the wall with 0.1 and 0.319 m with 0.5, "
+        "Bui's profile 0.320 m (benchmarks/RESULTS_soil.md)", 0.1)
+    artificial_beta: float = doc("Monaghan artificial viscosity β_Π of the soil (E3–E6; the "
+                                 "paper's 1.0)", 1.0)
 
 
 @dataclass(frozen=True, kw_only=True)

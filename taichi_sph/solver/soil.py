@@ -308,7 +308,8 @@ class SoilPhase:
     # ----------------------------------------------------------- read-out
     def state(self, initial_x: np.ndarray) -> dict[str, np.ndarray]:
         """Soil fields in the scene's particle order, float64, with the derived outputs:
-        mean stress I1/3, sqrt(J2), displacement from ``initial_x``."""
+        mean stress I1/3, sqrt(J2), displacement from ``initial_x``, and ``erodible`` (the
+        paper's figure 9: displaced by more than the initial spacing Δx)."""
         s = self.particles.gather("x", "v", "rho", "mass", "sigma", "sigma_zz",
                                   "plastic_strain")
         s = {k: v.astype(np.float64) for k, v in s.items()}
@@ -320,4 +321,6 @@ class SoilPhase:
         s["mean_stress"] = mean
         s["sqrt_j2"] = np.sqrt(np.maximum(j2, 0.0))
         s["displacement"] = s["x"] - initial_x
+        # the paper's erodible state (figure 9): moved more than the initial spacing
+        s["erodible"] = np.linalg.norm(s["displacement"], axis=1) > self.sim.dx
         return s

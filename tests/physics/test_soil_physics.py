@@ -61,6 +61,9 @@ def test_the_soil_column_collapses_onto_buis_surface_and_comes_to_rest(tmp_path)
     assert str(frame["phase"]) == "soil"
     assert frame["sigma"].shape == (800, 2, 2)
     assert np.all(frame["plastic_strain"] >= 0)
+    moved = np.linalg.norm(frame["displacement"], axis=1)
+    np.testing.assert_array_equal(frame["erodible"], moved > 0.005)   # the paper's figure 9
+    assert 0.2 < frame["erodible"].mean() < 0.9      # the slid mass, not the wedge
     assert np.all(frame["x"][:, 1] > 0.25 * 0.005) and np.all(frame["x"][:, 0] > 0)
 
 
