@@ -15,6 +15,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__, diagnostics
 from .config import SceneConfig, config_to_dict
 from .io.progress import Progress
@@ -89,15 +91,16 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     if scene.wall_x.shape[0]:
         folder.write_walls(scene.wall_x)
 
-    phase = "soil" if plan.has_soil else "water"     # one phase per scene, until coupling
-    n_particles = scene.counts[phase]
+    phases = [p for p, on in (("water", plan.has_water), ("soil", plan.has_soil)) if on]
+    n_particles = sum(scene.counts[p] for p in phases)
     wall_start = time.perf_counter()
     sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
 
     probes = folder.csv("probes.csv", ["time_s"] + [f"{p}_p_Pa" for p in sim.probe_names]) \
         if plan.has_probes else None
     series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
-                                       "total_J", "front_x_m", "max_speed_m_s", f"n_{phase}"])
+                                       "total_J", "front_x_m", "max_speed_m_s",
+                                       *[f"n_{p}" for p in phases]])
     frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
     series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
     bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
@@ -123,16 +126,19 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         want_frame = frame_clock is not None and frame_clock.due(t, force=final)
         want_video = live is not None and video_clock.due(t, force=final)
         if want_series or want_frame or want_video:
-            state = _state(sim, phase)
+            states = _states(sim, phases)
+            phase, arrays = _frame(states)
             if want_video:
-                live.add(t, phase, _frame_arrays(state, phase))
+                live.add(t, phase, arrays)
             if want_series:
-                e = _energy(cfg, plan, phase, state)
+                e = _energy(cfg, plan, states)
                 series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
-                              diagnostics.front_position(state["x"], cfg.numerics.dx),
-                              diagnostics.max_speed(state["v"]), n_particles])
+                              diagnostics.front_position(states[phases[0]]["x"],
+                                                         cfg.numerics.dx),
+                              diagnostics.max_speed(arrays["v"]),
+                              *[scene.counts[p] for p in phases]])
             if want_frame:
-                folder.write_frame(t, phase, _frame_arrays(state, phase))
+                folder.write_frame(t, phase, arrays)
 
     status, message, failure = "completed", "", None
     compile_s = run_s = 0.0
@@ -165,7 +171,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         steps_timed = max(sim.steps - 1, 0)
         status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
         message, failure = str(err) or "interrupted by the user", err
-        last = _frame_arrays(_state(sim, phase), phase)
+        phase, last = _frame(_states(sim, phases))
         folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
         if live is not None:
             live.add(sim.time, phase, last)
@@ -203,16 +209,20 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     return RunResult(folder.path, summary)
 
 
-def _state(sim, phase: str) -> dict:
-    return sim.soil_state() if phase == "soil" else sim.water_state()
+def _states(sim, phases: list[str]) -> dict[str, dict]:
+    return {p: sim.soil_state() if p == "soil" else sim.water_state() for p in phases}
 
 
-def _energy(cfg: SceneConfig, plan, phase: str, state: dict) -> dict:
-    if phase == "soil":
-        return diagnostics.soil_energy(state, cfg.numerics.gravity, plan.soil.shear_modulus,
-                                       plan.soil.bulk_modulus)
-    return diagnostics.water_energy(state, cfg.numerics.gravity, cfg.materials.water.density,
-                                    plan.sound_speed.value)
+def _energy(cfg: SceneConfig, plan, states: dict) -> dict:
+    """The energy of every phase of the scene, summed (J per m of depth)."""
+    parts = []
+    if "water" in states:
+        parts.append(diagnostics.water_energy(states["water"], cfg.numerics.gravity,
+                                              cfg.materials.water.density, plan.sound_speed.value))
+    if "soil" in states:
+        parts.append(diagnostics.soil_energy(states["soil"], cfg.numerics.gravity,
+                                             plan.soil.shear_modulus, plan.soil.bulk_modulus))
+    return {k: sum(e[k] for e in parts) for k in parts[0]}
 
 
 # What a frame keeps of each phase (npz and VTK; the renderer reads these names).
@@ -223,6 +233,31 @@ FRAME_FIELDS = {"water": ("x", "v", "rho", "p", "mass"),
 
 def _frame_arrays(state: dict, phase: str = "water") -> dict:
     return {k: state[k] for k in FRAME_FIELDS[phase]}
+
+
+def _frame(states: dict[str, dict]):
+    """What a frame (and the video) is drawn from: ``(phase, arrays)``. One phase: its name
+    and its fields. Both: the water then the soil, ``phase`` their integer codes (0 water, 1
+    soil; render.snapshot) and ``phase_code`` the same among the fields for ParaView; a
+    field only one phase has is NaN (False, for ``erodible``) on the other's particles."""
+    if len(states) == 1:
+        (phase, state), = states.items()
+        return phase, _frame_arrays(state, phase)
+    from .validation.interfaces import SOIL, WATER
+    per = {p: _frame_arrays(st, p) for p, st in states.items()}
+    counts = {p: a["x"].shape[0] for p, a in per.items()}
+    names = list(dict.fromkeys(k for a in per.values() for k in a))
+    arrays = {}
+    for k in names:
+        like = next(a[k] for a in per.values() if k in a)
+        parts = [a[k] if k in a else np.full((counts[p],) + like.shape[1:],
+                                             False if like.dtype == bool else np.nan)
+                 for p, a in per.items()]
+        arrays[k] = np.concatenate(parts)
+    codes = np.concatenate([np.full(counts[p], WATER if p == "water" else SOIL, np.int8)
+                            for p in per])
+    arrays["phase_code"] = codes
+    return codes, arrays
 
 
 def _cpu_count() -> int:

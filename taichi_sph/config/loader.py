@@ -358,10 +358,7 @@ def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
     if "soil" in phases:
         _require(s is not None, "materials.soil", None,
                  "a [materials.soil] table: the scene has soil bodies", source)
-        _require("water" not in phases, "bodies", sorted(phases),
-                 "bodies of one phase: water and soil together need the fluid–soil coupling "
-                 "(E28–E29), which is not built yet", source)
-        _require(not cfg.probes, "probes", [p.name for p in cfg.probes],
+        _require("water" in phases or not cfg.probes, "probes", [p.name for p in cfg.probes],
                  "no probes: they read water pressure, and this scene has no water", source)
     if s is None:
         return
@@ -383,6 +380,13 @@ def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
     for name in ("artificial_alpha", "artificial_beta"):
         v = getattr(s, name)
         _require(v >= 0, f"{key}.{name}", v, "a coefficient ≥ 0", source)
+    if "soil" in phases and "water" in phases:
+        _require(0 < s.porosity < 1, f"{key}.porosity", s.porosity,
+                 "a porosity n in (0, 1): the scene couples water and soil (seepage, E28)",
+                 source)
+        _require(s.permeability > 0, f"{key}.permeability", s.permeability,
+                 "a permeability k > 0 in m/s: the scene couples water and soil (seepage, E28)",
+                 source)
 
 
 def _check_render(cfg: SceneConfig, source) -> None:
@@ -443,7 +447,14 @@ def _check_validation(cfg: SceneConfig, source) -> None:
                  "a distance ≥ 0 in m", source)
         _require(g.skip_top_layers >= 0, "validation.geostatic.skip_top_layers",
                  g.skip_top_layers, "an integer ≥ 0", source)
-    for name in ("hydrostatic", "geostatic", "soil_collapse"):
+    if v.interfaces is not None:
+        it = v.interfaces
+        _require(len(it.times) > 0 and all(0 <= t <= cfg.run.end_time for t in it.times),
+                 "validation.interfaces.times", list(it.times),
+                 f"one or more times in [0, run.end_time = {cfg.run.end_time}] s", source)
+        _require(it.bin_width >= 0, "validation.interfaces.bin_width", it.bin_width,
+                 "a width ≥ 0 in m (0 takes Δx)", source)
+    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces"):
         if getattr(v, name) is not None:
             _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,
                      f"an interval > 0: validation.{name} reads the run's final frame", source)

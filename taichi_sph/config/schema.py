@@ -170,9 +170,9 @@ class NumericsConfig:
         "free surface the sum is one-sided, and it pulls the stress there towards the "
         "geostatic differences of the soil inside, which a slope or a standing face in "
         "equilibrium does not have: everywhere, the soil on the floor under the collapse's "
-        "run-out gives way (its lowest particle sinks about 1.5 mm in 1 s at every "
-        "resolution, through the first ghost row at Δx = 1.25 mm) and a cohesive column's "
-        "face creeps (5.6 mm in 1 s); see benchmarks/RESULTS_soil.md", "interior")
+        "run-out gives way (its lowest particle ends 0.1 Δx above the floor, against 0.45 Δx "
+        "in the interior only) and a cohesive column's face creeps (6.0 mm in 1 s, against "
+        "1.5 mm); see benchmarks/RESULTS_soil.md", "interior")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -211,6 +211,11 @@ class SoilConfig:
         "Bui's profile 0.320 m (benchmarks/RESULTS_soil.md)", 0.1)
     artificial_beta: float = doc("Monaghan artificial viscosity β_Π of the soil (E3–E6; the "
                                  "paper's 1.0)", 1.0)
+    porosity: float = doc("porosity n of the seepage force E28 (0 < n < 1); needed when the "
+                          "scene has water too", 0.0)
+    permeability: float = doc("permeability coefficient k of the seepage force E28, m/s (the "
+                              "erodible bed's sand: 5e-4, i.e. 0.05 cm/s); needed when the scene "
+                              "has water too", 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -342,6 +347,16 @@ class SoilCollapseReference:
 
 
 @dataclass(frozen=True, kw_only=True)
+class InterfaceOutput:
+    times: tuple[float, ...] = doc("simulated times at which the interfaces are read off the "
+                                   "nearest frame, s", required=True)
+    bin_width: float = doc("width of the column scan's x bins, m; 0 takes Δx", 0.0)
+    gate_x: float = doc("x of the gate that held the water, m: the eroded depth is read "
+                        "within 0.2 m of it", required=True)
+    bed_top: float = doc("initial height of the bed's top, m", required=True)
+
+
+@dataclass(frozen=True, kw_only=True)
 class ValidationConfig:
     reference_height: float = doc(
         "length H of the normalisation T = t·sqrt(g/H), P = p/(ρ g H), m", 0.0)
@@ -355,6 +370,10 @@ class ValidationConfig:
     hydrostatic: HydrostaticCheck | None = doc("still-water checks (speed, pressure vs ρgh)", None)
     geostatic: GeostaticCheck | None = doc("settled-soil checks (speed, σ_yy vs -ρ g depth, "
                                            "lateral stress ratio)", None)
+    interfaces: InterfaceOutput | None = doc(
+        "the free surface z1, the water–sediment interface z2 and the erodible–immobile "
+        "interface z3 (paper figure 10) at given times, written to interfaces.csv, with the "
+        "water's front over the bed and the eroded depth near the gate", None)
     soil_collapse: SoilCollapseReference | None = doc(
         "final surface, run-out toe and failure line compared with Bui et al. 2008", None)
 

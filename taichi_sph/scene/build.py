@@ -4,7 +4,8 @@ Everything here is numpy: the solver uploads these arrays once. The water starts
 hydrostatic (``bodies[].hydrostatic``): p = ρ_0 |g| (y_top - y) below the body's
 top, with the density the linear EOS (E8) gives for it, and a mass that makes each
 particle's volume its lattice cell, V_i = m_i / ρ_i = Δx². The soil starts geostatic:
-σ_yy = -ρ_s |g| (y_top - y), σ_xx = σ_zz = K0 σ_yy (MODEL.md, E27), at its density ρ_s.
+σ_yy = -ρ_s |g| (y_top - y), σ_xx = σ_zz = K0 σ_yy (MODEL.md, E27), at its density ρ_s,
+plus the pressure of any water standing on it, in every direction.
 """
 from __future__ import annotations
 
@@ -104,19 +105,42 @@ def _water_block(cfg: SceneConfig, index: int, c0: float) -> ParticleArrays:
     return ParticleArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32))
 
 
+def water_overburden(cfg: SceneConfig, body) -> np.ndarray:
+    """The pressure of the water standing on a soil body at rest, per column of its x: the
+    weight ρ_w g (height) of every water body whose bottom lies on the soil's top, over the
+    x it covers (0 elsewhere); returned as a function of x."""
+    tops = [b for b in cfg.bodies if b.phase == "water" and b.hydrostatic
+            and abs(b.min[1] - body.max[1]) < 1e-9]
+    g = derived.gravity_magnitude(cfg)
+
+    def pressure(x):
+        p = np.zeros_like(x)
+        for b in tops:
+            on = (x >= b.min[0]) & (x <= b.max[0])
+            p[on] += cfg.materials.water.density * g * (b.max[1] - b.min[1])
+        return p
+    return pressure
+
+
 def _soil_block(cfg: SceneConfig, index: int, k0: float) -> SoilArrays:
     body = cfg.bodies[index]
     soil = cfg.materials.soil
     x, area = fill_box(body.min, body.max, cfg.numerics.dx)
     n = x.shape[0]
     sigma = np.zeros((n, 2, 2))
+    sigma_zz = np.zeros(n)
     if body.hydrostatic:
-        sigma[:, 1, 1] = -soil.density * derived.gravity_magnitude(cfg) * (body.max[1] - x[:, 1])
-        sigma[:, 0, 0] = k0 * sigma[:, 1, 1]
+        # geostatic under its own weight (K0 laterally), plus the water standing on it,
+        # which presses equally in every direction
+        own = -soil.density * derived.gravity_magnitude(cfg) * (body.max[1] - x[:, 1])
+        over = -water_overburden(cfg, body)(x[:, 0]) if cfg.materials.water else 0.0
+        sigma[:, 1, 1] = own + over
+        sigma[:, 0, 0] = k0 * own + over
+        sigma_zz = sigma[:, 0, 0].copy()
     rho = np.full(n, soil.density)
     v = np.tile(np.asarray(body.velocity, dtype=np.float64), (n, 1))
     return SoilArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32),
-                      sigma=sigma, sigma_zz=sigma[:, 0, 0].copy())
+                      sigma=sigma, sigma_zz=sigma_zz)
 
 
 _FIELDS = ("x", "v", "rho", "mass", "body")

@@ -25,6 +25,7 @@ class Pass:
 class Plan:
     has_water: bool
     has_soil: bool
+    coupled: bool            # water and soil in one scene: shared momentum and seepage
     has_walls: bool
     has_probes: bool
     density_diffusion: str
@@ -51,6 +52,9 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     fastest = max(c0.value if c0 else 0.0, soil.p_wave_speed if soil else 0.0)
     limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
     stress_diffusion = n.stress_diffusion if has_soil else "none"
+    coupled = has_water and has_soil
+    coupling = ("the soil around it: the shared momentum with the soil's stress (E2), "
+                "continuity, artificial viscosity, the seepage force (E28–E29)")
     viscosity = n.laminar_viscosity if has_water and cfg.materials.water.dynamic_viscosity > 0 \
         else "none"
 
@@ -87,12 +91,15 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
             terms.append("ghost walls (" + ", ".join(wall) + ")")
         if n.particle_shifting == "sun2017":
             terms.append("shifting direction, Sun et al. 2017")
+        if coupled:
+            terms.append(coupling)
         passes.append(Pass("water_rates", "one fused neighbour loop: " + ", ".join(terms)))
         if has_walls and n.wall_continuity == "renormalised":
             passes.append(Pass("renormalise_wall_continuity",
                                "water with ghosts in its kernel: continuity (E2) with the "
                                "divergence renormalised, tr(G B⁻¹) (Marrone et al. 2010's B)"))
-        leapfrog = "leap-frog (E32), dt from the CFL, force and viscous limits (E33), "
+        leapfrog = "leap-frog (E32), dt from the CFL, force and viscous limits (E33"
+        leapfrog += ", over both phases with the faster sound speed), " if coupled else "), "
         if n.particle_shifting == "sun2017":
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
@@ -113,18 +120,23 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                             else "everywhere"))
         if has_walls:
             terms.append("ghost walls (no slip)")
+        if coupled:
+            terms.append(coupling.replace("the soil's stress", "the water's pressure")
+                         .replace("the soil around", "the water around"))
         passes.append(Pass("soil_rates", "one fused neighbour loop: " + ", ".join(terms)))
         passes.append(Pass("soil_leapfrog",
                            "leap-frog (E32) with the stress at the half step, return mapping "
                            "(tension cracking, stress scaling; Bui et al. 2008), accumulated "
-                           "plastic strain, dt from the P-wave speed and the force limit (E33), "
-                           "stability checks"))
+                           "plastic strain, "
+                           + ("the water's dt (one for both phases), " if coupled else
+                              "dt from the P-wave speed and the force limit (E33), ")
+                           + "stability checks"))
     if has_probes and has_water:
         passes.append(Pass("probes", "water pressure at the probe points, a Shepard average "
                            "or a linear fit (a sensor of finite size: the mean over points "
                            "across its face), or the wall's force on the water per length of "
                            "a face (wall_force)"))
-    return Plan(has_water=has_water, has_soil=has_soil, has_walls=has_walls,
+    return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled, has_walls=has_walls,
                 has_probes=has_probes, density_diffusion=n.density_diffusion,
                 laminar_viscosity=viscosity, sound_speed=c0, soil=soil,
                 stress_diffusion=stress_diffusion, limits=limits, passes=tuple(passes))

@@ -22,7 +22,8 @@ import taichi as ti
 from ..core.grid import Grid
 from ..core.kernels import GRADIENT_PEAK, KERNELS, SUPPORT
 from ..core.particles import ParticleSet
-from ..physics import boundary, fluid, renormalisation, shifting
+from ..physics import boundary, coupling, fluid, renormalisation, shifting
+from ..physics import soil as soil_model
 from ..scene.build import Scene, wall_face
 from .plan import Plan
 from .soil import SoilPhase
@@ -114,12 +115,14 @@ class Simulation:
 
         water = cfg.materials.water
         self.has_water = plan.has_water
+        self.coupled = plan.coupled          # water and soil: shared momentum and seepage
         self.params = ti.Struct.field({
             "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
             "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
             "dt_viscous": real}, shape=())
         self.dt = ti.field(real, shape=())
         self.dt_prev = ti.field(real, shape=())
+        self.kick = ti.field(real, shape=())        # ½(dt_prev + dt), for the soil's leap-frog
         self.max_speed2 = ti.field(real, shape=())
         self.max_accel2 = ti.field(real, shape=())
         self.failure = ti.field(ti.i32, shape=())
@@ -260,9 +263,12 @@ class Simulation:
             self.water_rates(n)
             if self.renormalised_continuity:
                 self.renormalise_wall_continuity(n)
-            self.water_leapfrog(n)
+        if self.soil is not None:                # both phases' rates from the same state
+            self.soil.rates()
+        if self.water is not None:
+            self.water_leapfrog(self.water.n)    # the one dt, then kick and drift
         if self.soil is not None:
-            self.soil.step()
+            self.soil.leapfrog()
         dt = float(self.dt[None])
         self.time += dt
         self.steps += 1
@@ -501,6 +507,10 @@ class Simulation:
                                 kernel_gradient_sum += volume_g * grad_w_ig
                                 b_i += renormalisation.renormalisation_term(volume_g, x_ig,
                                                                             grad_w_ig)
+            if ti.static(self.coupled):
+                drho_soil, acc_soil = self._water_from_soil(xi, vi, rho_i, p_i, cx, cy)
+                drho += drho_soil
+                acc += acc_soil
             if ti.static(self.renormalised_continuity):
                 self.water.wall_adjacent[i] = ti.cast(ghost_in_kernel, ti.i32)
                 self.water.drho_plain[i] = drho
@@ -513,6 +523,40 @@ class Simulation:
                                                                self.h)
             ti.atomic_max(self.max_speed2[None], vi.norm_sqr())    # for the next dt (E33)
             ti.atomic_max(self.max_accel2[None], acc.norm_sqr())
+
+    @ti.func
+    def _water_from_soil(self, xi, vi, rho_i, p_i, cx, cy):
+        """What the soil around water particle i does to it (coupled scenes): continuity,
+        the shared momentum (E2, σ_i = -p_i I against the soil's σ_j), the artificial
+        viscosity (E3–E6, the water's α_Π and β_Π with the mean of both sound speeds), and
+        the seepage force (E28–E29), which the water gives up to the soil."""
+        prm = self.params[None]
+        soil, sprm = self.soil.particles, self.soil.params[None]
+        drho = 0.0
+        acc = ti.Vector.zero(self.real, 2)
+        sigma_i = -p_i * ti.Matrix.identity(self.real, 2)
+        c_mean = 0.5 * (prm.c0 + sprm.sound_speed)
+        for dy in range(-self.grid.reach, self.grid.reach + 1):
+            begin, end = soil.cells.row_range(cx, cy, dy)
+            for j in range(begin, end):
+                x_ij = xi - soil.x[j]
+                r2 = x_ij.norm_sqr()
+                if self.min_r2 < r2 < self.support2:
+                    r = ti.sqrt(r2)
+                    grad_w = self._grad_w(x_ij, r)
+                    rho_j, mass_j = soil.rho[j], soil.mass[j]
+                    v_ij = vi - soil.v[j]
+                    drho += fluid.continuity_term(rho_i, mass_j / rho_j, v_ij, grad_w)
+                    acc += soil_model.stress_acceleration(sigma_i, soil.sigma[j], rho_i, rho_j,
+                                                          mass_j, grad_w)
+                    pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, self.h, c_mean,
+                                              0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
+                    acc -= mass_j * pi_ij * grad_w
+                    force = coupling.seepage_force(vi, soil.v[j], sprm.gamma_water,
+                                                   sprm.porosity, sprm.permeability)
+                    acc -= coupling.seepage_acceleration(force, mass_j, rho_i, rho_j,
+                                                         self.w(r, self.h))
+        return drho, acc
 
     @ti.func
     def _wall_grad_w(self, x_ig, r):
@@ -611,12 +655,17 @@ class Simulation:
         With particle shifting on, x^{n+1} also takes δr = A h U_max dt_n Σ[...] (Sun et al.
         2017; physics/shifting.py), at most MAX_SHIFT Δx. Then the stability checks."""
         prm = self.params[None]
-        dt = prm.cfl * self.h / (prm.c0 + ti.sqrt(self.max_speed2[None]))
+        c_fastest = prm.c0
+        if ti.static(self.coupled):      # one dt for both phases: the faster sound speed
+            c_fastest = ti.max(prm.c0, self.soil.params[None].p_wave_speed)
+        dt = prm.cfl * self.h / (c_fastest + ti.sqrt(self.max_speed2[None]))
         amax = ti.sqrt(self.max_accel2[None])
         if amax > 0.0:
             dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
         dt = ti.min(dt, prm.dt_viscous)
         kick = 0.5 * (self.dt_prev[None] + dt)
+        if ti.static(self.coupled):
+            self.kick[None] = kick
         shift_scale = self.shift_a * ti.sqrt(self.max_speed2[None]) * dt
         max_shift = shifting.MAX_SHIFT * self.dx
         self.dt[None] = dt

@@ -14,11 +14,13 @@ steps, and the passes see ρ, v and σ predicted at the whole step):
 A scene without soil builds none of this (``Simulation`` creates a ``SoilPhase`` only when
 the plan has soil), so nothing here compiles for water-only scenes.
 """
+import math
+
 import numpy as np
 import taichi as ti
 
 from ..core.particles import ParticleSet
-from ..physics import boundary, fluid
+from ..physics import boundary, coupling, fluid
 from ..physics import soil as model
 from ..scene import derived
 
@@ -47,12 +49,18 @@ class SoilPhase:
         self.params = ti.Struct.field({
             "rho0": real, "shear_modulus": real, "bulk_modulus": real, "alpha_phi": real,
             "k_c": real, "sin_psi": real, "k0": real, "sound_speed": real,
-            "p_wave_speed": real, "alpha": real, "beta": real, "zeta": real}, shape=())
+            "p_wave_speed": real, "alpha": real, "beta": real, "zeta": real,
+            # the seepage force's (E28), read in coupled scenes only
+            "gamma_water": real, "porosity": real, "permeability": real}, shape=())
         self.set_params(rho0=k.density, shear_modulus=k.shear_modulus,
                         bulk_modulus=k.bulk_modulus, alpha_phi=k.alpha_phi, k_c=k.k_c,
                         sin_psi=k.sin_psi, k0=k.k0, sound_speed=k.sound_speed,
                         p_wave_speed=k.p_wave_speed, alpha=soil.artificial_alpha,
                         beta=soil.artificial_beta, zeta=cfg.numerics.zeta)
+        if plan.coupled:
+            self.set_params(gamma_water=cfg.materials.water.density
+                            * math.hypot(*cfg.numerics.gravity),
+                            porosity=soil.porosity, permeability=soil.permeability)
 
         self.particles = ParticleSet("soil", scene.soil.count, sim.grid, deterministic)
         sp = self.particles
@@ -104,13 +112,15 @@ class SoilPhase:
                               plastic_strain=np.zeros(soil.count), mass=soil.mass)
         self.particles.sort()
 
-    def step(self) -> None:
-        """The soil's passes of one step, up to and including its leap-frog."""
-        n = self.particles.n
+    def rates(self) -> None:
+        """The soil's passes of one step up to its rates (the ghosts, then soil_rates)."""
         if self.has_walls:
             self.walls_from_soil(self.sim.walls.n)
-        self.soil_rates(n)
-        self.soil_leapfrog(n)
+        self.soil_rates(self.particles.n)
+
+    def leapfrog(self) -> None:
+        """The soil's kick and drift (after the water's, which chose dt, in a coupled scene)."""
+        self.soil_leapfrog(self.particles.n)
 
     # ----------------------------------------------------------- kernels
     @ti.kernel
@@ -173,8 +183,9 @@ class SoilPhase:
         viscosity and velocity gradient. Then the Drucker–Prager stress rate with the
         Jaumann terms (E14–E20, physics.soil.stress_rate) plus the diffusion."""
         sim = self.sim
-        sim.max_speed2[None] = 0.0
-        sim.max_accel2[None] = 0.0
+        if ti.static(not sim.has_water):         # else water_rates has reset them
+            sim.max_speed2[None] = 0.0
+            sim.max_accel2[None] = 0.0
         for i in range(n):
             prm = self.params[None]
             gravity = sim.params[None].gravity
@@ -235,6 +246,10 @@ class SoilPhase:
                             acc -= mass_g * pi_ig * grad_w
                             grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
                             whole_kernel = False
+            if ti.static(sim.coupled):
+                drho_water, acc_water = self._soil_from_water(xi, vi, rho_i, sigma_i, cx, cy)
+                drho += drho_water
+                acc += acc_water
             strain_rate, spin = model.strain_rate_and_spin(grad_v)
             rate, rate_zz, lam = model.stress_rate(
                 sigma_i, sigma_zz_i, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,
@@ -255,6 +270,42 @@ class SoilPhase:
             ti.atomic_max(sim.max_speed2[None], vi.norm_sqr())     # for the next dt (E33)
             ti.atomic_max(sim.max_accel2[None], acc.norm_sqr())
 
+    @ti.func
+    def _soil_from_water(self, xi, vi, rho_i, sigma_i, cx, cy):
+        """What the water around soil particle i does to it (coupled scenes): continuity,
+        the shared momentum (E2, the water's σ_j = -p_j I), the artificial viscosity as the
+        water sees it (sim._water_from_soil: the same Π_ij), and the seepage force (E28–E29),
+        equal and opposite to the water's. The water does not enter the soil's strain rate:
+        that is the skeleton's."""
+        sim = self.sim
+        wprm, prm = sim.params[None], self.params[None]
+        water = sim.water
+        drho = 0.0
+        acc = ti.Vector.zero(self.real, 2)
+        c_mean = 0.5 * (wprm.c0 + prm.sound_speed)
+        for dy in range(-sim.grid.reach, sim.grid.reach + 1):
+            begin, end = water.cells.row_range(cx, cy, dy)
+            for j in range(begin, end):
+                x_ij = xi - water.x[j]
+                r2 = x_ij.norm_sqr()
+                if sim.min_r2 < r2 < sim.support2:
+                    r = ti.sqrt(r2)
+                    grad_w = sim._grad_w(x_ij, r)
+                    rho_j, mass_j = water.rho[j], water.mass[j]
+                    v_ij = vi - water.v[j]
+                    p_j = fluid.linear_eos_pressure(rho_j, wprm.rho0, wprm.c0)
+                    drho += fluid.continuity_term(rho_i, mass_j / rho_j, v_ij, grad_w)
+                    acc += model.stress_acceleration(sigma_i, -p_j * ti.Matrix.identity(
+                        self.real, 2), rho_i, rho_j, mass_j, grad_w)
+                    pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, sim.h, c_mean,
+                                              0.5 * (rho_i + rho_j), wprm.alpha, wprm.beta)
+                    acc -= mass_j * pi_ij * grad_w
+                    force = coupling.seepage_force(water.v[j], vi, prm.gamma_water,
+                                                   prm.porosity, prm.permeability)
+                    acc += coupling.seepage_acceleration(force, mass_j, rho_i, rho_j,
+                                                         sim.w(r, sim.h))
+        return drho, acc
+
     @ti.kernel
     def soil_leapfrog(self, n: ti.i32):
         """E32 leap-frog with a variable step, as the water's (v, ρ and σ kicked by
@@ -267,14 +318,16 @@ class SoilPhase:
         sim = self.sim
         prm = self.params[None]
         sim_prm = sim.params[None]
-        dt = sim_prm.cfl * sim.h / (prm.p_wave_speed + ti.sqrt(sim.max_speed2[None]))
-        amax = ti.sqrt(sim.max_accel2[None])
-        if amax > 0.0:
-            dt = ti.min(dt, sim_prm.force_cfl * ti.sqrt(sim.h / amax))
-        kick = 0.5 * (sim.dt_prev[None] + dt)
-        sim.dt[None] = dt
-        sim.dt_prev[None] = dt
-        sim.failure[None] = sim.NO_FAILURE
+        dt, kick = sim.dt[None], sim.kick[None]      # coupled: the water's leap-frog chose
+        if ti.static(not sim.has_water):
+            dt = sim_prm.cfl * sim.h / (prm.p_wave_speed + ti.sqrt(sim.max_speed2[None]))
+            amax = ti.sqrt(sim.max_accel2[None])
+            if amax > 0.0:
+                dt = ti.min(dt, sim_prm.force_cfl * ti.sqrt(sim.h / amax))
+            kick = 0.5 * (sim.dt_prev[None] + dt)
+            sim.dt[None] = dt
+            sim.dt_prev[None] = dt
+            sim.failure[None] = sim.NO_FAILURE
         for i in range(n):
             sp = self.particles
             a, drho = sp.dv[i], sp.drho[i]

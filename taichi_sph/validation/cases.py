@@ -61,13 +61,30 @@ def _front(cfg: SceneConfig, run_dir: Path):
     return T[keep], Z[keep]
 
 
+def _phase_frame(run_dir: Path, phase: str) -> dict[str, np.ndarray]:
+    """The last frame's arrays of one phase (a coupled scene's frame holds both)."""
+    frame = last_frame(run_dir)
+    if frame["phase"].ndim == 0:
+        return frame
+    from .interfaces import SOIL, WATER
+    mine = frame["phase"] == (WATER if phase == "water" else SOIL)
+    return {k: (v[mine] if np.ndim(v) and v.shape[0] == mine.shape[0] else v)
+            for k, v in frame.items()}
+
+
+def _soil_top(cfg: SceneConfig) -> float | None:
+    tops = [b.max[1] for b in cfg.bodies if b.phase == "soil"]
+    return max(tops) if tops else None
+
+
 def _hydrostatic(cfg: SceneConfig, run_dir: Path) -> dict:
     """Still water: largest speed over sqrt(gH), particles that left the tank, and the
-    pressure along the depth (layers of Δx, below the top ``skip_top_layers``) against ρgh."""
+    pressure along the depth (layers of Δx, below the top ``skip_top_layers``) against ρgh.
+    Water standing on a soil bed is measured from the bed's top."""
     hc, dx = cfg.validation.hydrostatic, cfg.numerics.dx
     g, rho0 = _gravity(cfg), cfg.materials.water.density
     series = read_csv(run_dir / "series.csv")
-    frame = last_frame(run_dir)
+    frame = _phase_frame(run_dir, "water")
     x, p = frame["x"], frame["p"]
     scale = math.sqrt(g * hc.depth)
     out = {"max_speed_over_sqrt_gH": float(np.max(series["max_speed_m_s"]) / scale),
@@ -75,6 +92,8 @@ def _hydrostatic(cfg: SceneConfig, run_dir: Path) -> dict:
            "t_sqrt_g_over_H": float(series["time_s"][-1] * math.sqrt(g / hc.depth))}
     if cfg.tank is not None:
         (x0, y0), (x1, _) = cfg.tank.min, cfg.tank.max
+        if _soil_top(cfg) is not None:
+            y0 = _soil_top(cfg)
         outside = (x[:, 0] < x0) | (x[:, 0] > x1) | (x[:, 1] < y0) | (x[:, 1] > y0 + hc.depth + dx)
         out["particles_left"] = int(np.count_nonzero(outside))
         bottom = y0
@@ -104,15 +123,25 @@ def _geostatic(cfg: SceneConfig, run_dir: Path) -> dict:
     """A settled soil layer: largest speed over sqrt(gH), and the stress along the depth
     (layers of Δx, below the top ``skip_top_layers``, away from the side walls by
     ``wall_margin``) against the at-rest state, σ_yy = -ρ g (depth) and σ_xx/σ_yy =
-    σ_zz/σ_yy = K0 (materials.soil.at_rest_ratio)."""
+    σ_zz/σ_yy = K0 (materials.soil.at_rest_ratio); under standing water, its pressure p_w
+    is added in every direction (σ_yy = -(p_w + ρ g depth), the error taken over that
+    whole, the ratio read as (σ_xx + p_w)/(σ_yy + p_w)), as the scene started
+    (scene.build.water_overburden)."""
     from ..scene.derived import soil_constants
 
     gc, dx = cfg.validation.geostatic, cfg.numerics.dx
     g, rho0 = _gravity(cfg), cfg.materials.soil.density
     k0 = soil_constants(cfg).k0
+    from ..scene.build import water_overburden
+
     series = read_csv(run_dir / "series.csv")
-    frame = last_frame(run_dir)
-    x, sigma = frame["x"], frame["sigma"]
+    frame = _phase_frame(run_dir, "soil")
+    x = frame["x"]
+    layer_body = next(b for b in cfg.bodies if b.phase == "soil")
+    over = (water_overburden(cfg, layer_body)(x[:, 0]) if cfg.materials.water is not None
+            else np.zeros(x.shape[0]))
+    sigma = frame["sigma"] + over[:, None, None] * np.eye(2)     # the soil's own part
+    sigma_zz = frame["sigma_zz"] + over
     scale = math.sqrt(g * gc.depth)
     margin = gc.wall_margin if gc.wall_margin > 0 else 3.0 * dx
     out = {"max_speed_over_sqrt_gH": float(np.max(series["max_speed_m_s"]) / scale),
@@ -135,10 +164,12 @@ def _geostatic(cfg: SceneConfig, run_dir: Path) -> dict:
             continue
         expected = -rho0 * g * float(np.mean(depth[sel]))
         syy = sigma[sel, 1, 1]
-        errors.append(abs(float(np.mean(syy)) - expected) / abs(expected))
+        # the error of the stress the soil carries: its own weight's and the water's on it
+        carried = expected - float(np.mean(over[sel]))
+        errors.append(abs(float(np.mean(syy)) - expected) / abs(carried))
         spreads.append(float(np.std(syy)) / abs(expected))
         ratios_xx.append(float(np.mean(sigma[sel, 0, 0]) / np.mean(syy)))
-        ratios_zz.append(float(np.mean(frame["sigma_zz"][sel]) / np.mean(syy)))
+        ratios_zz.append(float(np.mean(sigma_zz[sel]) / np.mean(syy)))
     below = away & (layer >= gc.skip_top_layers)
     particle_error = (sigma[below, 1, 1] + rho0 * g * depth[below]) / (rho0 * g * gc.depth)
     out.update({"layer_sigma_yy_max_rel_error": float(max(errors)),
@@ -179,6 +210,78 @@ def _soil_collapse(cfg: SceneConfig, run_dir: Path) -> dict:
     return out
 
 
+def frame_near(run_dir: Path, t: float) -> dict[str, np.ndarray]:
+    """The saved frame whose time is nearest t (the last state of a failed run included)."""
+    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
+    if not frames:
+        raise FileNotFoundError(f"{run_dir}/frames holds no frame_*.npz")
+    times = []
+    for f in frames:
+        with np.load(f) as data:
+            times.append(float(data["time"]))
+    with np.load(frames[int(np.argmin(np.abs(np.array(times) - t)))]) as data:
+        return {k: data[k] for k in data.files}
+
+
+FRONT_GAP_BINS = 3     # dry bins the water's front may skip (the thin tip breaks into drops)
+
+
+def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
+    """The three interfaces (validation.interfaces, a column scan) at each requested time,
+    from the nearest frame, written to ``interfaces.csv`` (time, x, z1, z2, z3); per time:
+    the water's front over the bed (the far edge of the last bin that holds water at least
+    half a spacing deep over the sediment, in the run of such bins from the reservoir's wall
+    that no more than FRONT_GAP_BINS dry bins interrupt) and the eroded depth near the gate
+    (the bed's top less the lowest z2 and z3 within 0.2 m of it). The column scan climbs
+    over vertical gaps of up to soil.STACK_GAP spacings: in a flowing or sheared body a bin
+    Δx wide holds its particles up to about 3Δx apart."""
+    from . import interfaces as itf
+    from .soil import STACK_GAP
+
+    it, dx = cfg.validation.interfaces, cfg.numerics.dx
+    lo = cfg.tank.min[0] if cfg.tank is not None else cfg.domain.min[0]
+    hi = cfg.tank.max[0] if cfg.tank is not None else cfg.domain.max[0]
+    rows, out = [], {}
+    for t in it.times:
+        f = frame_near(run_dir, t)
+        phase = np.broadcast_to(f["phase"], f["x"].shape[:1])
+        erodible = f.get("erodible")
+        prof = itf.interfaces(f["x"], phase, np.nan_to_num(erodible).astype(bool)
+                              if erodible is not None else None, dx, (lo, hi),
+                              it.bin_width or None, max_gap=STACK_GAP * dx)
+        rows += [(float(f["time"]), *vals) for vals in zip(prof["x"], prof["z1"], prof["z2"],
+                                                          prof["z3"])]
+        depth = prof["z1"] - np.nan_to_num(prof["z2"], nan=0.0)
+        wet = np.flatnonzero(np.nan_to_num(depth) >= 0.5 * dx)
+        front = float("nan")
+        if wet.size and wet[0] == 0:
+            breaks = np.flatnonzero(np.diff(wet) > FRONT_GAP_BINS + 1)
+            last = wet[breaks[0]] if breaks.size else wet[-1]
+            front = prof["x"][last] + 0.5 * (prof["x"][1] - prof["x"][0])
+        near = np.abs(prof["x"] - it.gate_x) <= 0.2
+        out[f"{t:g}"] = {"frame_time_s": float(f["time"]), "water_front_x_m": float(front),
+                         "eroded_depth_m": float(it.bed_top - np.nanmin(prof["z2"][near])),
+                         "erodible_depth_m": float(it.bed_top - np.nanmin(prof["z3"][near]))}
+    with open(run_dir / "interfaces.csv", "w", encoding="utf-8") as fh:
+        fh.write("time_s,x_m,z1_m,z2_m,z3_m\n")
+        for r in rows:
+            fh.write(",".join(f"{v:.6g}" for v in r) + "\n")
+    return out
+
+
+def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np.ndarray]]:
+    """interfaces.csv (written by evaluate_run) as {requested time: {"x", "z1", "z2", "z3"}},
+    each time's profile the one read off the frame nearest it."""
+    data = read_csv(run_dir / "interfaces.csv")
+    frame_times = np.unique(data["time_s"])
+    out = {}
+    for t in cfg.validation.interfaces.times:
+        sel = data["time_s"] == frame_times[int(np.argmin(np.abs(frame_times - t)))]
+        out[t] = {"x": data["x_m"][sel], "z1": data["z1_m"][sel], "z2": data["z2_m"][sel],
+                  "z3": data["z3_m"][sel]}
+    return out
+
+
 def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     """Every metric the config's [validation] asks for, as plain numbers."""
     run_dir = Path(run_dir)
@@ -209,6 +312,8 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
         out["geostatic"] = _geostatic(cfg, run_dir)
     if v.soil_collapse is not None:
         out["soil_collapse"] = _soil_collapse(cfg, run_dir)
+    if v.interfaces is not None:
+        out["interfaces"] = _interfaces(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
@@ -243,6 +348,10 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
             run_dir / "front.png", series,
             {Path(r).stem: load_series(r) for r in v.front.references},
             f"{cfg.case.name}: surge front"))
+    if v.interfaces is not None and (run_dir / "interfaces.csv").exists():
+        written.append(plots.plot_interfaces(run_dir / "interfaces.png",
+                                             {label: read_interfaces(cfg, run_dir)},
+                                             cfg.case.name))
     if v.soil_collapse is not None:
         from . import soil
 

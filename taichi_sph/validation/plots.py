@@ -222,3 +222,38 @@ def plot_soil_collapse(
             linewidth=1.2, linestyle="--", label="SPH failure line")
     ax.legend(fontsize="small", loc="upper right")
     return _save(fig, path)
+
+
+INTERFACE_COLOURS = {"z1": "tab:blue", "z2": "tab:green", "z3": "tab:red"}   # figure 10's
+INTERFACE_NAMES = {"z1": "free surface z1", "z2": "water–sediment z2",
+                   "z3": "erodible–immobile z3"}
+
+
+def plot_interfaces(path: str | pathlib.Path, runs: Mapping[str, Mapping[float, Mapping]],
+                    title: str, x_range: tuple[float, float] | None = None) -> pathlib.Path:
+    """The three interfaces of the paper's figure 10 at each time, one panel per time, every
+    run overlaid (``runs``: label → {time: {"x", "z1", "z2", "z3"}}; a run's line style tells
+    it apart, the colour the interface, as the paper draws them). Returns the PNG path."""
+    times = sorted({t for profiles in runs.values() for t in profiles})
+    fig = Figure(figsize=(10.0, 2.2 * len(times) + 0.6))
+    FigureCanvasAgg(fig)
+    styles = ["-", "--", ":", "-."]
+    for k, t in enumerate(times):
+        ax = fig.add_subplot(len(times), 1, k + 1)
+        ax.set_title(f"{title}: t = {t:g} s", fontsize="medium")
+        ax.set_ylabel("z [m]")
+        ax.grid(True, alpha=0.3)
+        for (label, profiles), style in zip(runs.items(), styles * len(runs)):
+            prof = profiles.get(t)
+            if prof is None:
+                continue
+            for z in ("z1", "z2", "z3"):
+                ax.plot(prof["x"], prof[z], style, color=INTERFACE_COLOURS[z], linewidth=1.0,
+                        label=f"{INTERFACE_NAMES[z]}, {label}")
+        if x_range is not None:
+            ax.set_xlim(*x_range)
+        if k == 0:
+            ax.legend(fontsize="x-small", ncol=3, loc="upper right")
+    ax.set_xlabel("x [m]")
+    fig.tight_layout()
+    return _save(fig, path)

@@ -76,7 +76,8 @@ def test_a_cohesive_column_stands(tmp_path, diffusion, largest_move):
     of where it was. Without the stress diffusion nothing moves a tenth of a spacing (0.17 mm
     at 1 s). With it the face's foot creeps, slowing (1.1 mm at 0.5 s, 1.5 mm at 1 s): E24–E26
     pull σ towards the geostatic differences, which a standing face does not have; applied
-    everywhere, one-sided on the face, it creeps 5.6 mm in 1 s (benchmarks/RESULTS_soil.md)."""
+    everywhere, one-sided on the face, it creeps 6.0 mm in 1 s at Δx = 2.5 mm
+    (benchmarks/RESULTS_soil.md)."""
     s = _run(tmp_path, "configs/soil_collapse_cohesive.toml",
              ["numerics.dx=0.005", "run.end_time=0.5", "run.output_interval=0.25",
               f"numerics.stress_diffusion={diffusion}"])
