@@ -7,17 +7,39 @@ applied to pairs of different phases only, as the paper does after Fourtakas & R
 """
 import taichi as ti
 
+from . import fluid, soil
+
 
 @ti.func
-def seepage_force(v_water, v_soil, gamma_water, porosity, permeability):
+def seepage_force(v_water_soil, gamma_water, porosity, permeability):
     """E28: f = γ_f n (v_f - v_s) / k, the drag per unit volume the water exerts on the soil
-    (γ_f = ρ_f |g|, n the porosity, k the permeability in m/s)."""
-    return gamma_water * porosity / permeability * (v_water - v_soil)
+    (``v_water_soil`` = v_f - v_s; γ_f = ρ_f |g|, n the porosity, k the permeability in m/s)."""
+    return gamma_water * porosity / permeability * v_water_soil
 
 
 @ti.func
 def seepage_acceleration(force, mass_j, rho_i, rho_j, w_ij):
-    """E29, one pair: m_j f_ij W_ij / (ρ_i ρ_j). The soil particle adds it and the water
-    particle subtracts it (with the other's m_j): m_i times one plus m_j times the other is
-    zero, so the pair's momentum is exchanged, never made."""
+    """E29, one pair: m_j f_ij W_ij / (ρ_i ρ_j), with f_ij the seepage force of the pair
+    (``interface_pair``: the soil takes it, the water gives it up, so m_i times one side's plus
+    m_j times the other's is zero: the pair's momentum is exchanged, never made)."""
     return mass_j * w_ij / (rho_i * rho_j) * force
+
+
+@ti.func
+def interface_pair(sigma_i, sigma_j, rho_i, rho_j, mass_j, x_ij, v_ij, r2, h, grad_w, w_ij,
+                   c_mean, alpha, beta, gamma_water, porosity, permeability):
+    """What particle j of the other phase does to particle i, one pair, the same on either
+    side: continuity (E2), the shared momentum with both stresses (E2; the water's σ = -p I),
+    Monaghan's artificial viscosity (E3–E6) with the pair's mean sound speed, and the seepage
+    drag (E28–E29), which opposes the pair's relative velocity v_ij on both: the soil takes
+    what the water gives up. Returns (dρ_i/dt share, dv_i/dt share)."""
+    drho = fluid.continuity_term(rho_i, mass_j / rho_j, v_ij, grad_w)
+    acc = soil.stress_acceleration(sigma_i, sigma_j, rho_i, rho_j, mass_j, grad_w)
+    acc -= mass_j * fluid.monaghan_pi(v_ij, x_ij, r2, h, c_mean, 0.5 * (rho_i + rho_j), alpha,
+                                      beta) * grad_w
+    # E28: with i the water it gives up f = γ_f n (v_i - v_j) / k; with i the soil it takes
+    # γ_f n (v_j - v_i) / k. Both are dv_i/dt -= m_j W γ_f n v_ij / (k ρ_i ρ_j).
+    acc -= seepage_acceleration(seepage_force(v_ij, gamma_water, porosity, permeability),
+                                mass_j, rho_i, rho_j, w_ij)
+    return drho, acc
+

@@ -23,7 +23,6 @@ from ..core.grid import Grid
 from ..core.kernels import GRADIENT_PEAK, KERNELS, SUPPORT
 from ..core.particles import ParticleSet
 from ..physics import boundary, coupling, fluid, renormalisation, shifting
-from ..physics import soil as soil_model
 from ..scene.build import Scene, wall_face
 from .plan import Plan
 from .soil import SoilPhase
@@ -508,7 +507,9 @@ class Simulation:
                                 b_i += renormalisation.renormalisation_term(volume_g, x_ig,
                                                                             grad_w_ig)
             if ti.static(self.coupled):
-                drho_soil, acc_soil = self._water_from_soil(xi, vi, rho_i, p_i, cx, cy)
+                drho_soil, acc_soil = self._interface_sums(
+                    self.soil.particles, xi, vi, rho_i,
+                    -p_i * ti.Matrix.identity(self.real, 2), cx, cy)
                 drho += drho_soil
                 acc += acc_soil
             if ti.static(self.renormalised_continuity):
@@ -525,37 +526,38 @@ class Simulation:
             ti.atomic_max(self.max_accel2[None], acc.norm_sqr())
 
     @ti.func
-    def _water_from_soil(self, xi, vi, rho_i, p_i, cx, cy):
-        """What the soil around water particle i does to it (coupled scenes): continuity,
-        the shared momentum (E2, σ_i = -p_i I against the soil's σ_j), the artificial
-        viscosity (E3–E6, the water's α_Π and β_Π with the mean of both sound speeds), and
-        the seepage force (E28–E29), which the water gives up to the soil."""
-        prm = self.params[None]
-        soil, sprm = self.soil.particles, self.soil.params[None]
+    def _interface_sums(self, others: ti.template(), xi, vi, rho_i, sigma_i, cx, cy):
+        """What the particles of the other phase (``others``: the soil around a water
+        particle, or the water around a soil one) do to particle i in a coupled scene:
+        physics.coupling.interface_pair summed over them, with the water's α_Π and β_Π and
+        the mean of both sound speeds; the water's σ_j = -p_j I from its EOS (E8). Returns
+        (dρ_i/dt, dv_i/dt) shares. The other phase does not enter i's strain rate or its
+        diffusion: each phase keeps its own."""
+        prm, sprm = self.params[None], self.soil.params[None]
+        c_mean = 0.5 * (prm.c0 + sprm.sound_speed)
         drho = 0.0
         acc = ti.Vector.zero(self.real, 2)
-        sigma_i = -p_i * ti.Matrix.identity(self.real, 2)
-        c_mean = 0.5 * (prm.c0 + sprm.sound_speed)
         for dy in range(-self.grid.reach, self.grid.reach + 1):
-            begin, end = soil.cells.row_range(cx, cy, dy)
+            begin, end = others.cells.row_range(cx, cy, dy)
             for j in range(begin, end):
-                x_ij = xi - soil.x[j]
+                x_ij = xi - others.x[j]
                 r2 = x_ij.norm_sqr()
                 if self.min_r2 < r2 < self.support2:
                     r = ti.sqrt(r2)
-                    grad_w = self._grad_w(x_ij, r)
-                    rho_j, mass_j = soil.rho[j], soil.mass[j]
-                    v_ij = vi - soil.v[j]
-                    drho += fluid.continuity_term(rho_i, mass_j / rho_j, v_ij, grad_w)
-                    acc += soil_model.stress_acceleration(sigma_i, soil.sigma[j], rho_i, rho_j,
-                                                          mass_j, grad_w)
-                    pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, self.h, c_mean,
-                                              0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
-                    acc -= mass_j * pi_ij * grad_w
-                    force = coupling.seepage_force(vi, soil.v[j], sprm.gamma_water,
-                                                   sprm.porosity, sprm.permeability)
-                    acc -= coupling.seepage_acceleration(force, mass_j, rho_i, rho_j,
-                                                         self.w(r, self.h))
+                    rho_j = others.rho[j]
+                    sigma_j = ti.Matrix.zero(self.real, 2, 2)
+                    if ti.static(others.name == "soil"):
+                        sigma_j = others.sigma[j]
+                    else:
+                        sigma_j = -fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) \
+                            * ti.Matrix.identity(self.real, 2)
+                    d, a = coupling.interface_pair(
+                        sigma_i, sigma_j, rho_i, rho_j, others.mass[j], x_ij, vi - others.v[j],
+                        r2, self.h, self._grad_w(x_ij, r), self.w(r, self.h), c_mean,
+                        prm.alpha, prm.beta, sprm.gamma_water, sprm.porosity,
+                        sprm.permeability)
+                    drho += d
+                    acc += a
         return drho, acc
 
     @ti.func

@@ -20,7 +20,7 @@ import numpy as np
 import taichi as ti
 
 from ..core.particles import ParticleSet
-from ..physics import boundary, coupling, fluid
+from ..physics import boundary, fluid
 from ..physics import soil as model
 from ..scene import derived
 
@@ -247,7 +247,8 @@ class SoilPhase:
                             grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
                             whole_kernel = False
             if ti.static(sim.coupled):
-                drho_water, acc_water = self._soil_from_water(xi, vi, rho_i, sigma_i, cx, cy)
+                drho_water, acc_water = sim._interface_sums(sim.water, xi, vi, rho_i,
+                                                            sigma_i, cx, cy)
                 drho += drho_water
                 acc += acc_water
             strain_rate, spin = model.strain_rate_and_spin(grad_v)
@@ -269,42 +270,6 @@ class SoilPhase:
             sp.plastic_rate[i] = model.plastic_shear_rate(lam)
             ti.atomic_max(sim.max_speed2[None], vi.norm_sqr())     # for the next dt (E33)
             ti.atomic_max(sim.max_accel2[None], acc.norm_sqr())
-
-    @ti.func
-    def _soil_from_water(self, xi, vi, rho_i, sigma_i, cx, cy):
-        """What the water around soil particle i does to it (coupled scenes): continuity,
-        the shared momentum (E2, the water's σ_j = -p_j I), the artificial viscosity as the
-        water sees it (sim._water_from_soil: the same Π_ij), and the seepage force (E28–E29),
-        equal and opposite to the water's. The water does not enter the soil's strain rate:
-        that is the skeleton's."""
-        sim = self.sim
-        wprm, prm = sim.params[None], self.params[None]
-        water = sim.water
-        drho = 0.0
-        acc = ti.Vector.zero(self.real, 2)
-        c_mean = 0.5 * (wprm.c0 + prm.sound_speed)
-        for dy in range(-sim.grid.reach, sim.grid.reach + 1):
-            begin, end = water.cells.row_range(cx, cy, dy)
-            for j in range(begin, end):
-                x_ij = xi - water.x[j]
-                r2 = x_ij.norm_sqr()
-                if sim.min_r2 < r2 < sim.support2:
-                    r = ti.sqrt(r2)
-                    grad_w = sim._grad_w(x_ij, r)
-                    rho_j, mass_j = water.rho[j], water.mass[j]
-                    v_ij = vi - water.v[j]
-                    p_j = fluid.linear_eos_pressure(rho_j, wprm.rho0, wprm.c0)
-                    drho += fluid.continuity_term(rho_i, mass_j / rho_j, v_ij, grad_w)
-                    acc += model.stress_acceleration(sigma_i, -p_j * ti.Matrix.identity(
-                        self.real, 2), rho_i, rho_j, mass_j, grad_w)
-                    pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, sim.h, c_mean,
-                                              0.5 * (rho_i + rho_j), wprm.alpha, wprm.beta)
-                    acc -= mass_j * pi_ij * grad_w
-                    force = coupling.seepage_force(water.v[j], vi, prm.gamma_water,
-                                                   prm.porosity, prm.permeability)
-                    acc += coupling.seepage_acceleration(force, mass_j, rho_i, rho_j,
-                                                         sim.w(r, sim.h))
-        return drho, acc
 
     @ti.kernel
     def soil_leapfrog(self, n: ti.i32):
