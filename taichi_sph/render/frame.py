@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import RenderConfig, SceneConfig
+from ..validation.interfaces import STACK_GAP
 from ..validation.interfaces import interfaces as extract_interfaces
 from . import style
 from .overlay import Overlay
@@ -160,7 +161,7 @@ class FrameRenderer:
         """Pixel polylines of z1, z2, z3 (each split where a bin is empty)."""
         lo, hi = self.view.lo, self.view.hi
         found = extract_interfaces(snap.x, snap.phase, snap.arrays.get("erodible"), self.dx,
-                                   (lo[0], hi[0]))
+                                   (lo[0], hi[0]), max_gap=STACK_GAP * self.dx)
         out = []
         for key in ("z1", "z2", "z3"):
             z = found[key]

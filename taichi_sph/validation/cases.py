@@ -233,10 +233,9 @@ def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
     half a spacing deep over the sediment, in the run of such bins from the reservoir's wall
     that no more than FRONT_GAP_BINS dry bins interrupt) and the eroded depth near the gate
     (the bed's top less the lowest z2 and z3 within 0.2 m of it). The column scan climbs
-    over vertical gaps of up to soil.STACK_GAP spacings: in a flowing or sheared body a bin
-    Δx wide holds its particles up to about 3Δx apart."""
+    over vertical gaps of up to interfaces.STACK_GAP spacings: in a flowing or sheared body a
+    bin Δx wide holds its particles up to about 3Δx apart."""
     from . import interfaces as itf
-    from .soil import STACK_GAP
 
     it, dx = cfg.validation.interfaces, cfg.numerics.dx
     lo = cfg.tank.min[0] if cfg.tank is not None else cfg.domain.min[0]
@@ -248,7 +247,7 @@ def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
         erodible = f.get("erodible")
         prof = itf.interfaces(f["x"], phase, np.nan_to_num(erodible).astype(bool)
                               if erodible is not None else None, dx, (lo, hi),
-                              it.bin_width or None, max_gap=STACK_GAP * dx)
+                              it.bin_width or None, max_gap=itf.STACK_GAP * dx)
         rows += [(float(f["time"]), *vals) for vals in zip(prof["x"], prof["z1"], prof["z2"],
                                                           prof["z3"])]
         depth = prof["z1"] - np.nan_to_num(prof["z2"], nan=0.0)

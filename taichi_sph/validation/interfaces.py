@@ -19,6 +19,15 @@ import numpy as np
 
 WATER, SOIL = 0, 1          # phase codes of a frame's particles
 
+# The largest vertical gap, in Δx, a scan of a body that has flowed climbs over (the default
+# 2Δx suits a body at rest). A collapsed granular mass or a surge settles as a sheared,
+# rotated lattice, and a bin Δx wide then holds its particles up to about 3Δx apart
+# vertically: with 2Δx the soil collapse's final surface at Δx = 2.5 mm had 17 bins that dipped
+# by more than 3Δx below both neighbours (surface RMSE 4.3 mm), with 4Δx none (3.4 mm); the
+# erodible dam break's free surface was comb-like. The soil metrics, the interface output of
+# a run and the drawn interface lines use it.
+STACK_GAP = 4.0
+
 
 def column_tops(x: np.ndarray, mask: np.ndarray, edges: np.ndarray, dx: float,
                 max_gap: float | None = None) -> np.ndarray:

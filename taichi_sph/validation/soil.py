@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .interfaces import column_tops
+from .interfaces import STACK_GAP, column_tops
 from .metrics import rmse
 from .reference import load_points
 
@@ -52,12 +52,6 @@ BUI2008_FAILURE_LINE = "soil_collapse_bui2008/bui2008_exp_failure_line.csv"
 
 RefPoints = ArrayLike | tuple[ArrayLike, ArrayLike]
 
-# The largest vertical gap, in Δx, the column scan climbs over in a soil column. A collapsed
-# granular mass settles as a sheared, rotated lattice, and a bin Δx wide then holds its
-# particles up to about 3Δx apart vertically: with the water's 2Δx the final surface of the
-# collapse at Δx = 2.5 mm had 17 bins that dipped by more than 3Δx below both neighbours
-# (surface RMSE 4.3 mm), with 4Δx none (3.4 mm).
-STACK_GAP = 4.0
 
 
 def load_bui2008() -> tuple[np.ndarray, np.ndarray]:
