@@ -1,0 +1,153 @@
+"""Run time and convergence for the fluid–soil coupling: the benchmark behind
+benchmarks/RESULTS_coupled.md.
+
+The erodible dam break (paper case 3.3, configs/erodible_dam_break.toml) at H/Δx = 35 and 70
+(140, about an hour here, with --fine): wall time, particle-steps per second, and, since no
+digitised interface profiles of the experiment exist (shared/data/README.md), the change of
+the three interfaces between resolutions (RMS over x = 2–5.5 m), the water's front over the
+bed and the eroded depth near the gate at t = 0.25, 0.5, 0.75 and 1 s; the interfaces of
+all resolutions overlaid in docs/erodible_dam_break_interfaces.png. Also the saturated
+layer (configs/checks/saturated_layer.toml) at Δx = 5 mm.
+
+    python benchmarks/coupled.py               # H/Δx = 35, 70 and the layer (about 12 min)
+    python benchmarks/coupled.py --fine        # and 140
+    python benchmarks/coupled.py --table-only  # rewrite RESULTS_coupled.md from the last results
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.config import load_config  # noqa: E402
+from taichi_sph.driver import run_case  # noqa: E402
+from taichi_sph.validation import plots  # noqa: E402
+from taichi_sph.validation.cases import read_interfaces  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "out"
+DAM, LAYER = "configs/erodible_dam_break.toml", "configs/checks/saturated_layer.toml"
+HEIGHT = 0.35                      # m, the water column: H/Δx names the resolution
+COMPARED_X = (2.0, 5.5)            # m: where the interfaces' change is measured
+
+
+def cases(fine: bool):
+    ladder = (35, 70, 140) if fine else (35, 70)
+    return ([(f"erodible_dam_break H/dx={n}", DAM, [f"numerics.dx={HEIGHT / n:.6g}"])
+             for n in ladder] + [("saturated_layer dx=5mm", LAYER, [])])
+
+
+def run_one(label, config, overrides):
+    cfg = load_config(ROOT / config, overrides)
+    out = OUT / label.replace(" ", "_").replace("/", "").replace("=", "")
+    s = run_case(cfg, out, progress=False).summary
+    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
+           "counts": s["counts"], "steps": s["steps"],
+           "compile_s": s["wall_time_s"]["compile_and_first_step"],
+           "run_s": s["wall_time_s"]["run"], "particle_steps_per_s": s["particle_steps_per_s"],
+           "status": s["status"], "metrics": s["metrics"], "run_dir": str(out.relative_to(ROOT))}
+    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
+          flush=True)
+    return row
+
+
+def _profiles(row):
+    cfg = load_config(ROOT / row["config"], row["overrides"])
+    return read_interfaces(cfg, ROOT / row["run_dir"])
+
+
+def interface_changes(coarse, fine):
+    """RMS over x in COMPARED_X of each interface's change from one resolution to the next,
+    per time (the finer profile interpolated to the coarser's bins), m."""
+    a, b = _profiles(coarse), _profiles(fine)
+    out = {}
+    for t in a:
+        out[str(t)] = {}
+        for z in ("z1", "z2", "z3"):
+            zb = np.interp(a[t]["x"], b[t]["x"], b[t][z])
+            keep = (np.isfinite(a[t][z]) & np.isfinite(zb) & (a[t]["x"] >= COMPARED_X[0])
+                    & (a[t]["x"] <= COMPARED_X[1]))
+            out[str(t)][z] = float(np.sqrt(np.mean((a[t][z][keep] - zb[keep]) ** 2)))
+    return out
+
+
+def write_table(rows, path: Path, command: str):
+    dams = [r for r in rows if r["case"].startswith("erodible")]
+    lines = ["# Benchmark results: fluid–soil coupling", "",
+             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
+             f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. Wall time of the "
+             "stepping loop; compile time (first step included) apart. Particle-steps/s count "
+             "water and soil particles (walls are extra work).", "",
+             "## The erodible dam break (paper 3.3)", "",
+             "No digitised profiles of Spinewine & Zech's experiment exist, so the measure is "
+             "convergence: the RMS change of each interface (z1 free surface, z2 water–sediment, "
+             "z3 erodible–immobile; a column scan of Δx bins) from one resolution to the next "
+             f"over x = {COMPARED_X[0]}–{COMPARED_X[1]} m. Front: the far edge of the water at "
+             "least half a spacing deep over the sediment. Eroded depth: the bed's top (0.1 m) "
+             "less the lowest z2 within 0.2 m of the gate (x = 3 m).", "",
+             "| case | water / soil / walls | steps | compile s | run s | M p-steps/s | front at "
+             "t = 0.25 / 0.5 / 0.75 / 1 s, m | eroded depth, mm | energy rise / E0 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in dams:
+        it, c = r["metrics"]["interfaces"], r["counts"]
+        fronts = " / ".join(f"{it[k]['water_front_x_m']:.2f}" for k in it)
+        eroded = " / ".join(f"{it[k]['eroded_depth_m'] * 1e3:.1f}" for k in it)
+        lines.append(f"| {r['case']} | {c['water']} / {c['soil']} / {c['walls']} | {r['steps']} | "
+                     f"{r['compile_s']:.1f} | {r['run_s']:.1f} | "
+                     f"{r['particle_steps_per_s'] / 1e6:.2f} | {fronts} | {eroded} | "
+                     f"{r['metrics']['energy']['largest_rise_over_initial']:.1e} |")
+    lines += ["", "| change between | t, s | z1 RMS mm | z2 RMS mm | z3 RMS mm |",
+              "|---|---|---|---|---|"]
+    for coarse, fine in zip(dams, dams[1:]):
+        for t, ch in interface_changes(coarse, fine).items():
+            lines.append(f"| {coarse['case'].split()[-1]} → {fine['case'].split()[-1]} | {t} | "
+                         f"{ch['z1'] * 1e3:.1f} | {ch['z2'] * 1e3:.1f} | {ch['z3'] * 1e3:.1f} |")
+    for r in rows:
+        if not r["case"].startswith("saturated"):
+            continue
+        h, g = r["metrics"]["hydrostatic"], r["metrics"]["geostatic"]
+        lines += ["", "## The saturated layer (still water 0.2 m on a bed 0.1 m, 1 s)", "",
+                  "| case | water / soil | run s | M p-steps/s | max speed / sqrt(gH), water / "
+                  "soil | water pressure layer error | bed σ_yy layer error | σ'_xx/σ'_yy (K0 = "
+                  "0.5) |", "|---|---|---|---|---|---|---|---|",
+                  f"| {r['case']} | {r['counts']['water']} / {r['counts']['soil']} | "
+                  f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+                  f"{h['max_speed_over_sqrt_gH']:.1e} / {g['max_speed_over_sqrt_gH']:.1e} | "
+                  f"{h['layer_pressure_max_rel_error'] * 100:.2f}% | "
+                  f"{g['layer_sigma_yy_max_rel_error'] * 100:.2f}% | "
+                  f"{g['lateral_ratio_xx_mean']:.3f} |"]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--fine", action="store_true", help="add H/Δx = 140 (about an hour here)")
+    ap.add_argument("--table-only", action="store_true",
+                    help="rewrite RESULTS_coupled.md from results_coupled.json without running")
+    args = ap.parse_args()
+    results = ROOT / "benchmarks" / "results_coupled.json"
+    table = ROOT / "benchmarks" / "RESULTS_coupled.md"
+    command = "python benchmarks/coupled.py" + (" --fine" if args.fine else "")
+    rows = (json.loads(results.read_text()) if args.table_only
+            else [run_one(*c) for c in cases(args.fine)])
+    if not args.table_only:
+        results.write_text(json.dumps(rows, indent=2, default=float))
+    write_table(rows, table, command)
+    dams = [r for r in rows if r["case"].startswith("erodible")]
+    if all((ROOT / r["run_dir"] / "interfaces.csv").exists() for r in dams):
+        plots.plot_interfaces(ROOT / "docs" / "erodible_dam_break_interfaces.png",
+                              {r["case"].split()[-1].replace("dx", "Δx"): _profiles(r)
+                               for r in dams}, "erodible dam break", COMPARED_X)
+    print(table.read_text())
+
+
+if __name__ == "__main__":
+    main()
