@@ -25,18 +25,16 @@ def water_energy(state: dict, gravity, rho0: float, c0: float) -> dict[str, floa
 
 def soil_energy(state: dict, gravity, shear_modulus: float, bulk_modulus: float) -> dict[str, float]:
     """Kinetic, potential (zero at y = 0) and elastic strain energy of the soil, J per m of
-    depth: the elastic part per volume is s:s/(4G) + (I1/3)²/(2K) (isotropic Hooke's law,
-    s the deviatoric stress), over V = m/ρ. Plastic flow dissipates, so the total falls
-    in a collapse."""
+    depth: the elastic part per volume is s:s/(4G) + (I1/3)²/(2K) = J2/(2G) + (I1/3)²/(2K)
+    (isotropic Hooke's law, s the deviatoric stress; J2 and I1/3 as ``SoilPhase.state``
+    gives them), over V = m/ρ. Plastic flow dissipates, so the total falls in a collapse."""
     m = state["mass"]
     kinetic = 0.5 * float(np.sum(m * np.sum(state["v"] ** 2, axis=1)))
     potential = -float(np.sum(m * (state["x"] @ np.asarray(gravity, dtype=np.float64))))
-    mean = state["mean_stress"]
-    sigma = state["sigma"]
-    ss = ((sigma[:, 0, 0] - mean) ** 2 + (sigma[:, 1, 1] - mean) ** 2
-          + (state["sigma_zz"] - mean) ** 2 + 2.0 * sigma[:, 0, 1] ** 2)
+    mean, j2 = state["mean_stress"], state["sqrt_j2"] ** 2
     volume = m / state["rho"]
-    elastic = float(np.sum(volume * (ss / (4.0 * shear_modulus) + mean ** 2 / (2.0 * bulk_modulus))))
+    elastic = float(np.sum(volume * (j2 / (2.0 * shear_modulus)
+                                     + mean ** 2 / (2.0 * bulk_modulus))))
     return {"kinetic": kinetic, "potential": potential, "internal": elastic,
             "total": kinetic + potential + elastic}
 

@@ -61,8 +61,6 @@ class InstabilityError(RuntimeError):
 class Simulation:
     """Fields and kernels of one scene. ``ti.init`` must have been called."""
 
-    NO_FAILURE = _NO_FAILURE
-
     def __init__(self, scene: Scene, plan: Plan, *, real=ti.f32, deterministic: bool = True):
         cfg = scene.cfg
         self.scene, self.plan, self.real = scene, plan, real
@@ -646,6 +644,29 @@ class Simulation:
                 != ti.u32(0x7F800000)
         return ok
 
+    @ti.func
+    def _acoustic_and_force_step(self, sound_speed):
+        """E33's dt for the fastest signal: min(C h / (c + max|v|), C_f sqrt(h / max|a|)),
+        with max|v| and max|a| from this step's rates (every phase's, in a coupled scene)."""
+        prm = self.params[None]
+        dt = prm.cfl * self.h / (sound_speed + ti.sqrt(self.max_speed2[None]))
+        amax = ti.sqrt(self.max_accel2[None])
+        if amax > 0.0:
+            dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
+        return dt
+
+    @ti.func
+    def _begin_leapfrog(self, dt):
+        """The step's bookkeeping, done by whichever leap-frog chooses dt: record dt (and as
+        the next step's dt_prev), clear the failure record, and return the kick
+        ½(dt_prev + dt), kept for a second phase's leap-frog too."""
+        kick = 0.5 * (self.dt_prev[None] + dt)
+        self.kick[None] = kick
+        self.dt[None] = dt
+        self.dt_prev[None] = dt
+        self.failure[None] = _NO_FAILURE
+        return kick
+
     @ti.kernel
     def water_leapfrog(self, n: ti.i32):
         """E32 leap-frog with a variable step: v^{n+1/2} = v^{n-1/2} + ½(dt_{n-1} + dt_n) a^n,
@@ -660,19 +681,10 @@ class Simulation:
         c_fastest = prm.c0
         if ti.static(self.coupled):      # one dt for both phases: the faster sound speed
             c_fastest = ti.max(prm.c0, self.soil.params[None].p_wave_speed)
-        dt = prm.cfl * self.h / (c_fastest + ti.sqrt(self.max_speed2[None]))
-        amax = ti.sqrt(self.max_accel2[None])
-        if amax > 0.0:
-            dt = ti.min(dt, prm.force_cfl * ti.sqrt(self.h / amax))
-        dt = ti.min(dt, prm.dt_viscous)
-        kick = 0.5 * (self.dt_prev[None] + dt)
-        if ti.static(self.coupled):
-            self.kick[None] = kick
+        dt = ti.min(self._acoustic_and_force_step(c_fastest), prm.dt_viscous)
+        kick = self._begin_leapfrog(dt)
         shift_scale = self.shift_a * ti.sqrt(self.max_speed2[None]) * dt
         max_shift = shifting.MAX_SHIFT * self.dx
-        self.dt[None] = dt
-        self.dt_prev[None] = dt
-        self.failure[None] = _NO_FAILURE
         for i in range(n):
             a, drho = self.water.dv[i], self.water.drho[i]
             v_half = self.water.v_half[i] + kick * a

@@ -37,7 +37,7 @@ class SoilPhase:
 
     def __init__(self, sim, scene, plan, real, deterministic: bool):
         cfg, k = scene.cfg, plan.soil
-        self.sim, self.real, self.constants = sim, real, k
+        self.sim, self.real = sim, real
         self.has_walls = plan.has_walls
         self.diffusion = plan.stress_diffusion == "feng2021"
         # numerics.stress_diffusion_region = "interior": the term only where the kernel is
@@ -282,17 +282,10 @@ class SoilPhase:
         (E33 with the P-wave speed c_p ≥ c_s0), C_f sqrt(h / max|a|)). Then the checks."""
         sim = self.sim
         prm = self.params[None]
-        sim_prm = sim.params[None]
         dt, kick = sim.dt[None], sim.kick[None]      # coupled: the water's leap-frog chose
         if ti.static(not sim.has_water):
-            dt = sim_prm.cfl * sim.h / (prm.p_wave_speed + ti.sqrt(sim.max_speed2[None]))
-            amax = ti.sqrt(sim.max_accel2[None])
-            if amax > 0.0:
-                dt = ti.min(dt, sim_prm.force_cfl * ti.sqrt(sim.h / amax))
-            kick = 0.5 * (sim.dt_prev[None] + dt)
-            sim.dt[None] = dt
-            sim.dt_prev[None] = dt
-            sim.failure[None] = sim.NO_FAILURE
+            dt = sim._acoustic_and_force_step(prm.p_wave_speed)
+            kick = sim._begin_leapfrog(dt)
         for i in range(n):
             sp = self.particles
             a, drho = sp.dv[i], sp.drho[i]
