@@ -28,12 +28,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from runs import run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
-from taichi_sph.driver import run_case  # noqa: E402
 from taichi_sph.validation import plots  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402
 
-OUT = ROOT / "benchmarks" / "out"
 DAM, LAYER = "configs/erodible_dam_break.toml", "configs/checks/saturated_layer.toml"
 HEIGHT = 0.35                      # m, the water column: H/Δx names the resolution
 COMPARED_X = (2.0, 5.5)            # m: where the interfaces' change is measured
@@ -46,17 +45,7 @@ def cases(fine: bool):
 
 
 def run_one(label, config, overrides):
-    cfg = load_config(ROOT / config, overrides)
-    out = OUT / label.replace(" ", "_").replace("/", "").replace("=", "")
-    s = run_case(cfg, out, progress=False).summary
-    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
-           "counts": s["counts"], "steps": s["steps"],
-           "compile_s": s["wall_time_s"]["compile_and_first_step"],
-           "run_s": s["wall_time_s"]["run"], "particle_steps_per_s": s["particle_steps_per_s"],
-           "status": s["status"], "metrics": s["metrics"], "run_dir": str(out.relative_to(ROOT))}
-    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
-          flush=True)
-    return row
+    return run_row(label, config, overrides)[1]
 
 
 def _profiles(row):
@@ -97,7 +86,12 @@ def write_table(rows, path: Path, command: str):
              "t = 0.25 / 0.5 / 0.75 / 1 s, m | eroded depth, mm | energy rise / E0 |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in dams:
-        it, c = r["metrics"]["interfaces"], r["counts"]
+        it, c = r["metrics"].get("interfaces"), r["counts"]
+        if it is None:                   # it went unstable: say where, and measure nothing
+            lines.append(f"| {r['case']} | {c['water']} / {c['soil']} / {c['walls']} | "
+                         f"{r['steps']} | {r['compile_s']:.1f} | {r['run_s']:.1f} | | "
+                         f"{r['message']} | | |")
+            continue
         fronts = " / ".join(f"{it[k]['water_front_x_m']:.2f}" for k in it)
         eroded = " / ".join(f"{it[k]['eroded_depth_m'] * 1e3:.1f}" for k in it)
         lines.append(f"| {r['case']} | {c['water']} / {c['soil']} / {c['walls']} | {r['steps']} | "
@@ -106,12 +100,13 @@ def write_table(rows, path: Path, command: str):
                      f"{r['metrics']['energy']['largest_rise_over_initial']:.1e} |")
     lines += ["", "| change between | t, s | z1 RMS mm | z2 RMS mm | z3 RMS mm |",
               "|---|---|---|---|---|"]
-    for coarse, fine in zip(dams, dams[1:]):
+    measured = [r for r in dams if "interfaces" in r["metrics"]]
+    for coarse, fine in zip(measured, measured[1:]):
         for t, ch in interface_changes(coarse, fine).items():
             lines.append(f"| {coarse['case'].split()[-1]} → {fine['case'].split()[-1]} | {t} | "
                          f"{ch['z1'] * 1e3:.1f} | {ch['z2'] * 1e3:.1f} | {ch['z3'] * 1e3:.1f} |")
     for r in rows:
-        if not r["case"].startswith("saturated"):
+        if not r["case"].startswith("saturated") or r["status"] != "completed":
             continue
         h, g = r["metrics"]["hydrostatic"], r["metrics"]["geostatic"]
         lines += ["", "## The saturated layer (still water 0.2 m on a bed 0.1 m, 1 s)", "",
@@ -141,8 +136,8 @@ def main():
     if not args.table_only:
         results.write_text(json.dumps(rows, indent=2, default=float))
     write_table(rows, table, command)
-    dams = [r for r in rows if r["case"].startswith("erodible")]
-    if all((ROOT / r["run_dir"] / "interfaces.csv").exists() for r in dams):
+    dams = [r for r in rows if r["case"].startswith("erodible") and "interfaces" in r["metrics"]]
+    if dams and all((ROOT / r["run_dir"] / "interfaces.csv").exists() for r in dams):
         plots.plot_interfaces(ROOT / "docs" / "erodible_dam_break_interfaces.png",
                               {r["case"].split()[-1].replace("dx", "Δx"): _profiles(r)
                                for r in dams}, "erodible dam break", COMPARED_X)

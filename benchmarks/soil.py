@@ -39,13 +39,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from taichi_sph.config import load_config  # noqa: E402
-from taichi_sph.driver import run_case  # noqa: E402
-from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
+from runs import OUT, run_row  # noqa: E402
+from taichi_sph.scene import derived  # noqa: E402
 from taichi_sph.validation import soil  # noqa: E402
+from taichi_sph.validation.cases import frame_near  # noqa: E402
 from taichi_sph.validation.reference import load_points  # noqa: E402
 
-OUT = ROOT / "benchmarks" / "out"
 COLLAPSE, LAYER = "configs/soil_collapse.toml", "configs/checks/geostatic_layer.toml"
 COHESIVE = "configs/soil_collapse_cohesive.toml"
 NO_DIFFUSION = ["numerics.stress_diffusion=none"]
@@ -75,37 +74,17 @@ def cases(quick: bool):
     return out
 
 
-def _frame_at(run_dir: Path, t: float):
-    """The saved frame nearest to time t."""
-    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
-    times = [float(np.load(f)["time"]) for f in frames]
-    return np.load(frames[int(np.argmin(np.abs(np.array(times) - t)))])
-
-
 def _noise(cfg, frame, height):
-    scale = cfg.materials.soil.density * 9.81 * height
+    scale = cfg.materials.soil.density * derived.gravity_magnitude(cfg) * height
     h = cfg.numerics.h_over_dx * cfg.numerics.dx
     return soil.stress_roughness(frame["x"], frame["sigma"][:, 1, 1], 2.0 * h, scale)
 
 
 def run_one(label, config, overrides):
-    cfg = load_config(ROOT / config, overrides)
-    out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "").replace("=", "")
-    start = time.perf_counter()
-    try:
-        s = run_case(cfg, out, progress=False).summary
-    except InstabilityError as err:
-        s = json.loads((out / "summary.json").read_text())
-        print(f"{label}: {err}", flush=True)
-    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
-           "soil": s["counts"]["soil"], "walls": s["counts"]["walls"], "steps": s["steps"],
-           "simulated_s": s["simulated_time_s"],
-           "compile_s": s["wall_time_s"]["compile_and_first_step"],
-           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
-           "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
-           "message": s.get("message", ""), "metrics": s["metrics"],
-           "run_dir": str(out.relative_to(ROOT))}
-    last = _frame_at(out, s["simulated_time_s"])
+    cfg, row = run_row(label, config, overrides)
+    row.update(soil=row["counts"]["soil"], walls=row["counts"]["walls"])
+    out = ROOT / row["run_dir"]
+    last = frame_near(out, row["simulated_s"])
     moved = np.linalg.norm(last["displacement"], axis=1)
     row["final"] = {"time_s": float(last["time"]),
                     "lowest_over_dx": float(last["x"][:, 1].min() / cfg.numerics.dx),
@@ -120,11 +99,9 @@ def run_one(label, config, overrides):
                                                 surface, failure, plastic_threshold=th)
             for th in THRESHOLDS}
         row["noise_final"] = _noise(cfg, last, 0.1)
-        row["noise_running"] = _noise(cfg, _frame_at(out, RUNNING_FRAME_T), 0.1)
+        row["noise_running"] = _noise(cfg, frame_near(out, RUNNING_FRAME_T), 0.1)
     elif cfg.validation.geostatic is not None:
         row["noise_final"] = _noise(cfg, last, cfg.validation.geostatic.depth)
-    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
-          flush=True)
     return row
 
 

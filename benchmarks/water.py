@@ -44,13 +44,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from runs import OUT, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
-from taichi_sph.driver import run_case  # noqa: E402
-from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
 from taichi_sph.validation.reference import load_series  # noqa: E402
 
-OUT = ROOT / "benchmarks" / "out"
 BUCHNER_P1 = "dam_break_pressure/trixiparticles_buchner2002_P1.csv"
 MM_TABLE = "dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"
 MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
@@ -156,24 +154,9 @@ def peer_rows(filter_T: float = 0.1) -> list[dict]:
 
 
 def run_one(label, config, overrides):
-    cfg = load_config(ROOT / config, overrides)
-    out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
-    start = time.perf_counter()
-    try:
-        s = run_case(cfg, out, progress=False).summary
-    except InstabilityError as err:        # a row of its own, not the end of the benchmark
-        s = json.loads((out / "summary.json").read_text())
-        print(f"{label}: {err}", flush=True)
-    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
-           "kernel": cfg.numerics.kernel, "laminar_viscosity": cfg.numerics.laminar_viscosity,
-           "water": s["counts"]["water"], "walls": s["counts"]["walls"], "steps": s["steps"],
-           "simulated_s": s["simulated_time_s"], "compile_s": s["wall_time_s"]["compile_and_first_step"],
-           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
-           "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
-           "message": s.get("message", ""), "metrics": s["metrics"],
-           "run_dir": str(out.relative_to(ROOT))}
-    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
-          flush=True)
+    cfg, row = run_row(label, config, overrides)
+    row.update(kernel=cfg.numerics.kernel, laminar_viscosity=cfg.numerics.laminar_viscosity,
+               water=row["counts"]["water"], walls=row["counts"]["walls"])
     return row
 
 

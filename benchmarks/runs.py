@@ -1,0 +1,42 @@
+"""One case of a benchmark, run as ``taichi-sph run`` would: what water.py, soil.py and
+coupled.py share. A run folder per case under benchmarks/out/ (ignored by git); a run that goes
+unstable is a row of its own (its summary says so), not the end of the benchmark."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.config import SceneConfig, load_config  # noqa: E402
+from taichi_sph.driver import run_case  # noqa: E402
+from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "out"
+
+
+def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig, dict]:
+    """Run ``config`` with ``overrides`` into benchmarks/out/<label>; returns its config and
+    the row every results table starts from (counts, steps, compile and run time,
+    particle-steps/s, status, the metrics, the run folder)."""
+    cfg = load_config(ROOT / config, overrides)
+    out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
+    start = time.perf_counter()
+    try:
+        s = run_case(cfg, out, progress=False).summary
+    except InstabilityError as err:        # a row of its own, not the end of the benchmark
+        s = json.loads((out / "summary.json").read_text())
+        print(f"{label}: {err}", flush=True)
+    row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
+           "counts": s["counts"], "steps": s["steps"], "simulated_s": s["simulated_time_s"],
+           "compile_s": s["wall_time_s"]["compile_and_first_step"],
+           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
+           "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
+           "message": s.get("message", ""), "metrics": s["metrics"],
+           "run_dir": str(out.relative_to(ROOT))}
+    print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
+          flush=True)
+    return cfg, row
