@@ -387,6 +387,10 @@ def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
         _require(s.permeability > 0, f"{key}.permeability", s.permeability,
                  "a permeability k > 0 in m/s: the scene couples water and soil (seepage, E28)",
                  source)
+    _require(0 <= s.porosity < 1, f"{key}.porosity", s.porosity, "a porosity n in [0, 1)",
+             source)
+    _require(s.permeability >= 0, f"{key}.permeability", s.permeability,
+             "a permeability k ≥ 0 in m/s", source)
 
 
 def _check_render(cfg: SceneConfig, source) -> None:
@@ -454,6 +458,9 @@ def _check_validation(cfg: SceneConfig, source) -> None:
                  f"one or more times in [0, run.end_time = {cfg.run.end_time}] s", source)
         _require(it.bin_width >= 0, "validation.interfaces.bin_width", it.bin_width,
                  "a width ≥ 0 in m (0 takes Δx)", source)
+        _require(cfg.domain.min[0] <= it.gate_x <= cfg.domain.max[0],
+                 "validation.interfaces.gate_x", it.gate_x,
+                 f"an x inside the domain, {cfg.domain.min[0]}–{cfg.domain.max[0]} m", source)
     for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces"):
         if getattr(v, name) is not None:
             _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,

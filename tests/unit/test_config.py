@@ -271,15 +271,21 @@ def test_bad_input_is_rejected_naming_the_key(mutate, key, shown, phrase):
     raw = _dam_raw()
     mutate(raw)
     assert raw != DAM_RAW  # the mutation changed something
+    _assert_rejected(raw, "dam_break.toml", key, shown, phrase)
+
+
+def _assert_rejected(raw, source, key, shown, phrase):
+    """Loading ``raw`` fails with one error naming ``key``, the value as ``shown`` and a
+    ``phrase`` of what was expected, with the file's name first."""
     with pytest.raises(ConfigError) as info:
-        config_from_dict(raw, source="dam_break.toml")
+        config_from_dict(raw, source=source)
     err = info.value
     message = str(err)
     assert err.key == key, message
-    assert message.startswith(f"config error in dam_break.toml: {key} = "), message
+    assert message.startswith(f"config error in {source}: {key} = "), message
     assert shown in message, message
     assert phrase in message, message
-    assert err.source == "dam_break.toml"
+    assert err.source == source
 
 
 def test_far_unknown_key_gets_no_suggestion():
@@ -533,6 +539,10 @@ SOIL_BAD_INPUTS = [
      "a file inside taichi_sph/reference/"),
     ("soil validation without frames", _set("run", "output_interval", value=0.0),
      "run.output_interval", "0.0", "validation.soil_collapse reads the run's final frame"),
+    ("negative permeability", _set("materials", "soil", "permeability", value=-1.0),
+     "materials.soil.permeability", "-1.0", "a permeability k ≥ 0 in m/s"),
+    ("porosity of 1", _set("materials", "soil", "porosity", value=1.0),
+     "materials.soil.porosity", "1.0", "a porosity n in [0, 1)"),
     ("failure-line threshold of 0",
      _set("validation", "soil_collapse", "plastic_strain_threshold", value=0.0),
      "validation.soil_collapse.plastic_strain_threshold", "0.0", "a plastic strain > 0"),
@@ -544,8 +554,19 @@ SOIL_BAD_INPUTS = [
 def test_bad_soil_input_is_rejected_naming_the_key(mutate, key, shown, phrase):
     raw = _soil_raw()
     mutate(raw)
-    with pytest.raises(ConfigError) as info:
-        config_from_dict(raw, source="soil_collapse.toml")
-    message = str(info.value)
-    assert info.value.key == key, message
-    assert shown in message and phrase in message, message
+    _assert_rejected(raw, "soil_collapse.toml", key, shown, phrase)
+
+
+@pytest.mark.parametrize("override, key, shown, phrase", [
+    ("validation.interfaces.gate_x=9.0", "validation.interfaces.gate_x", "9.0",
+     "an x inside the domain"),
+    ("validation.interfaces.times=[2.0]", "validation.interfaces.times", "[2.0]",
+     "one or more times in [0, run.end_time = 1.0] s"),
+    ("validation.interfaces.bin_width=-0.01", "validation.interfaces.bin_width", "-0.01",
+     "a width ≥ 0 in m"),
+])
+def test_interface_output_keys_are_checked(override, key, shown, phrase):
+    raw = tomllib.loads((REPO / "configs" / "erodible_dam_break.toml").read_text(encoding="utf-8"))
+    apply_overrides(raw, [override])
+    _assert_rejected(raw, "erodible_dam_break.toml", key, shown, phrase)
+
