@@ -127,7 +127,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         want_video = live is not None and video_clock.due(t, force=final)
         if want_series or want_frame or want_video:
             states = _states(sim, phases)
-            phase, arrays = _frame(states)
+            phase, arrays = _frame(states, sim)
             if want_video:
                 live.add(t, phase, arrays)
             if want_series:
@@ -171,7 +171,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         steps_timed = max(sim.steps - 1, 0)
         status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
         message, failure = str(err) or "interrupted by the user", err
-        phase, last = _frame(_states(sim, phases))
+        phase, last = _frame(_states(sim, phases), sim)
         folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
         if live is not None:
             live.add(sim.time, phase, last)
@@ -235,11 +235,19 @@ def _frame_arrays(state: dict, phase: str = "water") -> dict:
     return {k: state[k] for k in FRAME_FIELDS[phase]}
 
 
-def _frame(states: dict[str, dict]):
+def _frame(states: dict[str, dict], sim=None):
     """What a frame (and the video) is drawn from: ``(phase, arrays)``. One phase: its name
     and its fields. Both: the water then the soil, ``phase`` their integer codes (0 water, 1
     soil; render.snapshot) and ``phase_code`` the same among the fields for ParaView; a
-    field only one phase has is NaN (False, for ``erodible``) on the other's particles."""
+    field only one phase has is NaN (False, for ``erodible``) on the other's particles.
+    A scene whose gate rises (``sim.lifted_walls``) adds ``walls_x``, where the ghosts are."""
+    phase, arrays = _particle_frame(states)
+    if sim is not None and sim.lifted_walls:
+        arrays["walls_x"] = sim.wall_state()["x"]
+    return phase, arrays
+
+
+def _particle_frame(states: dict[str, dict]):
     if len(states) == 1:
         (phase, state), = states.items()
         return phase, _frame_arrays(state, phase)

@@ -307,11 +307,20 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
         _require(_box_ok(wc.min, wc.max), f"walls[{i}].max", wc.max,
                  f"a corner above and right of walls[{i}].min = {list(wc.min)}", source)
         solids.append((f"walls[{i}] ({wc.name})", wc.min, wc.max))
+        _require(wc.lift_speed >= 0 and math.isfinite(wc.lift_speed), f"walls[{i}].lift_speed",
+                 wc.lift_speed, "a speed ≥ 0 in m/s (0: a fixed wall)", source)
+        _require(wc.lift_height >= 0, f"walls[{i}].lift_height", wc.lift_height,
+                 "a height ≥ 0 in m (0: until the box's bottom reaches the domain's top)",
+                 source)
+        _require(wc.lift_height == 0 or wc.lift_speed > 0, f"walls[{i}].lift_height",
+                 wc.lift_height, "0 for a fixed wall (lift_speed = 0): only a lifted box rises",
+                 source)
     # Ghost layers may reach past the domain (their depth follows Δx): the neighbour grid
     # covers them anyway, and the domain only bounds where water may go.
 
     _require(len(cfg.bodies) > 0, "bodies", [], "at least one [[bodies]] table", source)
     _unique([b.name for b in cfg.bodies], "bodies", source)
+    porous = cfg.materials.soil is not None and cfg.materials.soil.skeleton == "rigid_porous"
     _unique([wc.name for wc in cfg.walls], "walls", source)
     for i, b in enumerate(cfg.bodies):
         key = f"bodies[{i}]"
@@ -326,6 +335,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
             _require(not _overlap(b.min, b.max, lo, hi), key, [list(b.min), list(b.max)],
                      f"a body clear of the wall {name} {list(lo)}–{list(hi)}", source)
         for j, other in enumerate(cfg.bodies[:i]):
+            if porous and {b.phase, other.phase} == {"water", "soil"}:
+                continue                  # water fills the pores of a rigid porous skeleton
             _require(not _overlap(b.min, b.max, other.min, other.max), key,
                      [list(b.min), list(b.max)],
                      f"a body clear of bodies[{j}] ({other.name}) "
@@ -461,10 +472,21 @@ def _check_validation(cfg: SceneConfig, source) -> None:
         _require(cfg.domain.min[0] <= it.gate_x <= cfg.domain.max[0],
                  "validation.interfaces.gate_x", it.gate_x,
                  f"an x inside the domain, {cfg.domain.min[0]}–{cfg.domain.max[0]} m", source)
-    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces"):
+    if v.darcy is not None:
+        soil = cfg.materials.soil
+        _require("water" in phases and "soil" in phases and soil is not None
+                 and soil.skeleton == "rigid_porous", "validation.darcy", "(table)",
+                 "a scene of water and soil with materials.soil.skeleton = \"rigid_porous\"",
+                 source)
+        _require(0 <= v.darcy.settle_time < cfg.run.end_time, "validation.darcy.settle_time",
+                 v.darcy.settle_time, f"a time in [0, run.end_time = {cfg.run.end_time}) s",
+                 source)
+        _require(v.darcy.margin >= 0, "validation.darcy.margin", v.darcy.margin,
+                 "a distance ≥ 0 in m (0: two h)", source)
+    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy"):
         if getattr(v, name) is not None:
             _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,
-                     f"an interval > 0: validation.{name} reads the run's final frame", source)
+                     f"an interval > 0: validation.{name} reads the run's frames", source)
     if v.soil_collapse is not None:
         sc = v.soil_collapse
         _require("soil" in phases, "validation.soil_collapse", "(table)",
@@ -506,16 +528,48 @@ def config_from_dict(raw: dict, source: str | None = None) -> SceneConfig:
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = ()) -> SceneConfig:
-    """Read a TOML scene, apply ``--set`` overrides, and check it all."""
+    """Read a TOML scene (with the config it ``extends``, if any), apply ``--set``
+    overrides, and check it all."""
     path = Path(path)
+    raw = _read_toml(path, [])
+    apply_overrides(raw, overrides)
+    return config_from_dict(raw, source=path.name)
+
+
+def _read_toml(path: Path, chain: list[Path]) -> dict:
+    """A TOML file as a dict. A top-level ``extends = "other.toml"`` (a path relative to
+    this file) starts from that config: this file's tables are merged into it key by key,
+    and any other value, arrays of tables included, replaces the base's."""
     if not path.is_file():
-        raise ConfigError("CONFIG", str(path), "an existing TOML file")
+        key = f"extends (in {chain[-1].name})" if chain else "CONFIG"
+        raise ConfigError(key, str(path), "an existing TOML file")
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise ConfigError("(file)", str(path), f"valid TOML: {err}") from None
-    apply_overrides(raw, overrides)
-    return config_from_dict(raw, source=path.name)
+    base = raw.pop("extends", None)
+    if base is None:
+        return raw
+    if not isinstance(base, str):
+        raise ConfigError("extends", base, "a path to the TOML config this one builds on",
+                          path.name)
+    here = path.resolve()
+    target = (here.parent / base).resolve()
+    if target in chain + [here]:
+        raise ConfigError("extends", base, "a config that does not extend this one again "
+                          f"(the chain: {' -> '.join(p.name for p in chain + [here, target])})",
+                          path.name)
+    return _merged(_read_toml(target, chain + [here]), raw)
+
+
+def _merged(base: dict, top: dict) -> dict:
+    out = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def config_to_dict(cfg) -> dict:

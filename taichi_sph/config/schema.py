@@ -34,6 +34,7 @@ ProbeQuantity = Literal["pressure", "wall_force"]
 StressDiffusion = Literal["none", "feng2021"]
 StressDiffusionRegion = Literal["interior", "everywhere"]
 AtRestRatio = Literal["jaky", "elastic"]
+SoilSkeleton = Literal["deformable", "rigid_porous"]
 ProbeInterpolation = Literal["shepard", "linear"]
 RenderBackend = Literal["auto", "ggui", "headless"]
 ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
@@ -216,6 +217,12 @@ class SoilConfig:
     permeability: float = doc("permeability coefficient k of the seepage force E28, m/s (the "
                               "erodible bed's sand: 5e-4, i.e. 0.05 cm/s); needed when the scene "
                               "has water too", 0.0)
+    skeleton: SoilSkeleton = doc(
+        "deformable (the paper's: the soil moves under E2 with Drucker–Prager, and water meets "
+        "it at an interface) or rigid_porous (a fixed porous skeleton the water flows through: "
+        "the soil never moves, water bodies may overlap soil bodies, and between the phases "
+        "only the seepage force E28–E29 acts; the Darcy check, configs/checks/darcy_column.toml)",
+        "deformable")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -247,6 +254,10 @@ class WallConfig:
     name: str = doc("name of the wall block", required=True)
     min: Vec2 = doc("lower-left corner of the solid box filled with ghost particles, m", required=True)
     max: Vec2 = doc("upper-right corner of the solid box, m", required=True)
+    lift_speed: float = doc("a gate: the box rises at this speed from t = 0, m/s (0: a fixed "
+                            "wall; a gate removed at t = 0 is simply left out)", 0.0)
+    lift_height: float = doc("how far a lifted box rises before it stops, m (0: until its "
+                             "bottom reaches the domain's top)", 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -347,6 +358,15 @@ class SoilCollapseReference:
 
 
 @dataclass(frozen=True, kw_only=True)
+class DarcyCheck:
+    settle_time: float = doc("the pore velocity is averaged over the frames from this time "
+                             "on, s (the drag's relaxation time k/(n g) is a few ms)",
+                             required=True)
+    margin: float = doc("water particles closer than this to a wall, to the skeleton's edge "
+                        "or to the water's own top and bottom are left out, m (0: two h)", 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class InterfaceOutput:
     times: tuple[float, ...] = doc("simulated times at which the interfaces are read off the "
                                    "nearest frame, s", required=True)
@@ -376,6 +396,10 @@ class ValidationConfig:
         "water's front over the bed and the eroded depth near the gate", None)
     soil_collapse: SoilCollapseReference | None = doc(
         "final surface, run-out toe and failure line compared with Bui et al. 2008", None)
+    darcy: DarcyCheck | None = doc(
+        "water falling through a rigid porous skeleton (materials.soil.skeleton = "
+        "\"rigid_porous\") under gravity alone, a unit hydraulic gradient: its pore velocity "
+        "against Darcy's k i / n with i = 1", None)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -78,7 +78,7 @@ class RunFolder:
         stem = f"frame_{self.frame_count:05d}{suffix}"
         npz = self.frames_dir / f"{stem}.npz"
         np.savez_compressed(npz, time=np.float64(time), phase=phase, **state)
-        point_data = {k: v for k, v in state.items() if k != "x"}
+        point_data = {k: v for k, v in state.items() if k not in ("x", "walls_x")}
         write_vtp(self.frames_dir / f"{stem}.vtp", state["x"], point_data, {"TIME": time})
         self._pvd_entries.append((time, f"frames/{stem}.vtp"))
         write_pvd(self.path / "frames.pvd", self._pvd_entries)

@@ -43,3 +43,15 @@ def interface_pair(sigma_i, sigma_j, rho_i, rho_j, mass_j, x_ij, v_ij, r2, h, gr
                                 mass_j, rho_i, rho_j, w_ij)
     return drho, acc
 
+
+
+@ti.func
+def porous_skeleton_pair(rho_i, rho_j, mass_j, v_ij, w_ij, gamma_water, porosity, permeability):
+    """A water particle i and a particle j of a rigid porous skeleton (``materials.soil.
+    skeleton = "rigid_porous"``): the seepage drag E28–E29 alone, dv_i/dt share. The water
+    fills the pores, so neither pressure nor continuity passes between the phases, and the
+    skeleton, fixed, takes the reaction. Deep in a lattice Σ_j (m_j/ρ_j) W_ij = 1, so the
+    drag per unit mass is g n v/k, and water falling under gravity alone (a unit hydraulic
+    gradient) settles at the pore velocity k/n: Darcy's flux n v = k i."""
+    return -seepage_acceleration(seepage_force(v_ij, gamma_water, porosity, permeability),
+                                 mass_j, rho_i, rho_j, w_ij)

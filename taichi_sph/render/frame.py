@@ -139,8 +139,11 @@ class FrameRenderer:
         px, py = self.view.to_pixels(snap.x)
         rgb = self.colours(snap)
         if self.wall_px is not None:
-            px = np.concatenate([self.wall_px[0], px])
-            py = np.concatenate([self.wall_px[1], py])
+            wall_px = self.wall_px          # a lifted gate: the ghosts where they are now
+            if snap.walls is not None and snap.walls.shape == self.walls.shape:
+                wall_px = self.view.to_pixels(snap.walls)
+            px = np.concatenate([wall_px[0], px])
+            py = np.concatenate([wall_px[1], py])
             rgb = np.concatenate([self.wall_rgb, rgb])
         return px, py, rgb
 

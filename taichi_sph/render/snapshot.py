@@ -23,6 +23,7 @@ class Snapshot:
     x: np.ndarray                      # (N, 2) m
     phase: np.ndarray                  # (N,) int codes
     arrays: dict[str, np.ndarray] = field(default_factory=dict)   # v, p, rho, sigma, ...
+    walls: np.ndarray | None = None    # (Ng, 2) m, where a lifted gate's ghosts are now
 
     @property
     def count(self) -> int:
@@ -38,8 +39,9 @@ class Snapshot:
             codes = np.full(x.shape[0], PHASE_CODES[name], dtype=np.int8)
         else:
             codes = np.asarray(phase, dtype=np.int8)
-        rest = {k: np.asarray(v) for k, v in arrays.items() if k != "x"}
-        return cls(float(time), x, codes, rest)
+        rest = {k: np.asarray(v) for k, v in arrays.items() if k not in ("x", "walls_x")}
+        walls = np.asarray(arrays["walls_x"], dtype=float) if "walls_x" in arrays else None
+        return cls(float(time), x, codes, rest, walls)
 
     @classmethod
     def load(cls, path: str | Path) -> "Snapshot":

@@ -52,12 +52,30 @@ class Scene:
     wall_x: np.ndarray                      # (Ng, 2) ghost positions, m
     wall_volume: np.ndarray                 # (Ng,) ghost volumes, m² (per unit depth)
     solid_boxes: list[tuple[str, tuple, tuple]] = field(default_factory=list)
+    # per solid box, (speed, height) of its lift (a gate; (0, 0) for a fixed wall), and
+    # each ghost's box
+    wall_lifts: list[tuple[float, float]] = field(default_factory=list)
+    wall_box: np.ndarray | None = None
     water_sound_speed: derived.SoundSpeed | None = None
     soil_constants: derived.SoilConstants | None = None
 
     @cached_property
     def _wall_images(self) -> tuple[np.ndarray, np.ndarray]:
-        return wall_images(self.wall_x, self.solid_boxes, self.cfg.numerics.dx)
+        """Mirror points and corner flags. A lifted box (a gate) covers no other wall's face,
+        since it moves off it: the fixed ghosts are mirrored as if it were not there, and
+        its own ghosts across its own faces, with which they move."""
+        dx = self.cfg.numerics.dx
+        lifted = [k for k, (speed, _) in enumerate(self.wall_lifts) if speed > 0]
+        if not lifted:
+            return wall_images(self.wall_x, self.solid_boxes, dx)
+        mirror = np.empty_like(self.wall_x)
+        corner = np.zeros(self.wall_x.shape[0], dtype=bool)
+        fixed = ~np.isin(self.wall_box, lifted)
+        groups = [(fixed, [b for k, b in enumerate(self.solid_boxes) if k not in lifted])]
+        groups += [(self.wall_box == k, [self.solid_boxes[k]]) for k in lifted]
+        for sel, boxes in groups:
+            mirror[sel], corner[sel] = wall_images(self.wall_x[sel], boxes, dx)
+        return mirror, corner
 
     @property
     def wall_mirror(self) -> np.ndarray:
@@ -169,16 +187,28 @@ def build_scene(cfg: SceneConfig) -> Scene:
                          for i, b in enumerate(cfg.bodies) if b.phase == "soil"])
 
     boxes = wall_boxes(cfg)
-    wall_points, wall_volumes = [], []
-    for _, lo, hi in boxes:
+    wall_points, wall_volumes, wall_box = [], [], []
+    for k, (_, lo, hi) in enumerate(boxes):
         pts, area = fill_box(lo, hi, cfg.numerics.dx)
         wall_points.append(pts)
         wall_volumes.append(np.full(pts.shape[0], area))
+        wall_box.append(np.full(pts.shape[0], k, np.int32))
     wall_x = np.concatenate(wall_points) if wall_points else np.zeros((0, 2))
     wall_volume = np.concatenate(wall_volumes) if wall_volumes else np.zeros(0)
     return Scene(cfg=cfg, h=derived.smoothing_length(cfg), water=water, soil=soil,
                  wall_x=wall_x, wall_volume=wall_volume, solid_boxes=boxes,
+                 wall_lifts=wall_lifts(cfg),
+                 wall_box=np.concatenate(wall_box) if wall_box else np.zeros(0, np.int32),
                  water_sound_speed=c0, soil_constants=soil_k)
+
+
+def wall_lifts(cfg: SceneConfig) -> list[tuple[float, float]]:
+    """(speed, height) of each solid box's lift, in ``wall_boxes`` order: (0, 0) for the
+    tank and fixed walls; a gate (``walls[].lift_speed`` > 0) rises ``lift_height``, or
+    until its bottom reaches the domain's top."""
+    fixed = [(0.0, 0.0)] * (len(wall_boxes(cfg)) - len(cfg.walls))
+    return fixed + [(w.lift_speed, (w.lift_height or cfg.domain.max[1] - w.min[1])
+                     if w.lift_speed > 0 else 0.0) for w in cfg.walls]
 
 
 def wall_face(probe, cfg: SceneConfig, wall_x: np.ndarray):

@@ -26,6 +26,8 @@ class Plan:
     has_water: bool
     has_soil: bool
     coupled: bool            # water and soil in one scene: shared momentum and seepage
+    rigid_skeleton: bool     # the soil a fixed porous skeleton: seepage only, soil never moves
+    lifted_walls: bool       # a [[walls]] box rises (a gate): ghosts move, walls re-sorted
     has_walls: bool
     has_probes: bool
     density_diffusion: str
@@ -51,10 +53,18 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     soil = derived.soil_constants(cfg) if has_soil else None
     fastest = max(c0.value if c0 else 0.0, soil.p_wave_speed if soil else 0.0)
     limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
-    stress_diffusion = n.stress_diffusion if has_soil else "none"
     coupled = has_water and has_soil
+    rigid_skeleton = has_soil and cfg.materials.soil.skeleton == "rigid_porous"
+    stress_diffusion = n.stress_diffusion if has_soil and not rigid_skeleton else "none"
+    lifted_walls = has_walls and any(w.lift_speed > 0 for w in cfg.walls)
     coupling = ("the soil around it: the shared momentum with the soil's stress (E2), "
                 "continuity, artificial viscosity, the seepage force (E28–E29)")
+    if rigid_skeleton:
+        coupling = ("the rigid porous soil around it: the seepage force only (E28–E29), the "
+                    "water flowing through")
+    if rigid_skeleton:                   # the soil never moves: its dt limit does not apply
+        fastest = c0.value if c0 else 0.0
+        limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
     viscosity = n.laminar_viscosity if has_water and cfg.materials.water.dynamic_viscosity > 0 \
         else "none"
 
@@ -99,17 +109,27 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                                "water with ghosts in its kernel: continuity (E2) with the "
                                "divergence renormalised, tr(G B⁻¹) (Marrone et al. 2010's B)"))
         leapfrog = "leap-frog (E32), dt from the CFL, force and viscous limits (E33"
-        leapfrog += ", over both phases with the faster sound speed), " if coupled else "), "
+        leapfrog += (", over both phases with the faster sound speed), "
+                     if coupled and not rigid_skeleton else "), ")
         if n.particle_shifting == "sun2017":
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
-    if has_soil:
+    if lifted_walls:
+        passes.append(Pass("lift_walls", "a gate: the lifted boxes' ghosts (and their mirror "
+                           "points) rise by their speed times dt, the ghosts re-sorted by cell; "
+                           "a gate that advances on the particles pushes, one that recedes "
+                           "never sucks"))
+    if rigid_skeleton:
+        passes.append(Pass("soil_sort_once", "the rigid porous skeleton sorted by cell at the "
+                           "start; no soil pass runs in the step"))
+    moving_soil = has_soil and not rigid_skeleton
+    if moving_soil:
         passes.append(Pass("soil_sort", "cell-linked list: counting sort of the soil by cell"))
-    if has_soil and has_walls:
+    if moving_soil and has_walls:
         passes.append(Pass("walls_from_soil",
                            "ghost stress by Shepard interpolation (E30–E31) with the geostatic "
                            "increment below the sampled soil, no-slip ghost velocity"))
-    if has_soil:
+    if moving_soil:
         terms = ["continuity (E2)", "stress momentum (E2)",
                  "artificial viscosity (E3–E6, soil sound speed)",
                  "strain rate and spin (E21–E22)",
@@ -136,7 +156,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                            "or a linear fit (a sensor of finite size: the mean over points "
                            "across its face), or the wall's force on the water per length of "
                            "a face (wall_force)"))
-    return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled, has_walls=has_walls,
+    return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled,
+                rigid_skeleton=rigid_skeleton, lifted_walls=lifted_walls, has_walls=has_walls,
                 has_probes=has_probes, density_diffusion=n.density_diffusion,
                 laminar_viscosity=viscosity, sound_speed=c0, soil=soil,
                 stress_diffusion=stress_diffusion, limits=limits, passes=tuple(passes))

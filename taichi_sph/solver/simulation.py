@@ -70,9 +70,10 @@ class Simulation:
         self.min_r2 = (1e-6 * scene.h) ** 2
         self.w, self.dw = KERNELS[cfg.numerics.kernel]
         grid_lo, grid_hi = list(cfg.domain.min), list(cfg.domain.max)
-        for _, lo, hi in scene.solid_boxes:          # the ghosts may reach past the domain
-            grid_lo = [min(grid_lo[k], lo[k]) for k in range(2)]
-            grid_hi = [max(grid_hi[k], hi[k]) for k in range(2)]
+        for k, (_, lo, hi) in enumerate(scene.solid_boxes):   # ghosts may reach past the
+            rise = scene.wall_lifts[k][1]                      # domain, a gate above it
+            grid_lo = [min(grid_lo[a], lo[a]) for a in range(2)]
+            grid_hi = [max(grid_hi[0], hi[0]), max(grid_hi[1], hi[1] + rise)]
         self.grid = Grid(grid_lo, grid_hi, SUPPORT * scene.h, CELLS_PER_SUPPORT)
         self.domain_lo, self.domain_hi = tuple(cfg.domain.min), tuple(cfg.domain.max)
         # A particle is "inside a wall" once it is past the first ghost layer, half a
@@ -89,7 +90,9 @@ class Simulation:
         # the face keep their tension in the wall pair (the natural standoff is Δx/2).
         self.hold_tension = cfg.numerics.wall_tension == "hold_off_face"
         self.hold_distance = HOLD_OFF_FACE * cfg.numerics.dx
-        self.ghost_normals = self.geometric_normal or self.hold_tension   # wall's own normal
+        self.lifted_walls = plan.lifted_walls        # a gate rises: its ghosts move
+        # the wall's own normal: for the geometric normal, the held tension, a moving gate
+        self.ghost_normals = self.geometric_normal or self.hold_tension or self.lifted_walls
         # Where the velocity is mirrored about the wall's own normal, a corner ghost takes
         # the reflection through both walls instead (scene.mirror.wall_images).
         self.corner_images = self.geometric_normal or self.mirror_sampling
@@ -113,6 +116,7 @@ class Simulation:
         water = cfg.materials.water
         self.has_water = plan.has_water
         self.coupled = plan.coupled          # water and soil: shared momentum and seepage
+        self.rigid_skeleton = plan.rigid_skeleton    # the soil fixed, porous: seepage only
         self.params = ti.Struct.field({
             "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
             "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
@@ -176,6 +180,19 @@ class Simulation:
             self.walls.add("depth", real, state=True)     # ghost's distance behind the face
         if self.corner_images:
             self.walls.add("corner", ti.i32, state=True)  # 1: mirrored through a corner
+        if self.lifted_walls:
+            # each ghost's box (scene.solid_boxes); per box its lift so far, this step's
+            # rise, and the velocity that rise gives the ghost images (lift_walls)
+            self.walls.add("box", ti.i32, state=True)
+            n_boxes = len(scene.solid_boxes)
+            self.box_lift = ti.field(real, shape=n_boxes)
+            self.box_rise = ti.field(real, shape=n_boxes)
+            self.box_velocity = ti.Vector.field(2, real, shape=n_boxes)
+            self.box_speed = ti.field(real, shape=n_boxes)
+            self.box_height = ti.field(real, shape=n_boxes)
+            lifts = np.array(scene.wall_lifts, dtype=np.float64).reshape(n_boxes, 2)
+            self.box_speed.from_numpy(lifts[:, 0].astype(_np(real)))
+            self.box_height.from_numpy(lifts[:, 1].astype(_np(real)))
         self.walls.add("p", real)
         self.walls.add("rho", real)
         self.walls.add("v", real, (2,))
@@ -194,6 +211,8 @@ class Simulation:
             ghost_arrays["depth"] = scene.wall_depths
         if self.corner_images:
             ghost_arrays["corner"] = scene.wall_corners.astype(np.int32)
+        if self.lifted_walls:
+            ghost_arrays["box"] = scene.wall_box.astype(np.int32)
         self.walls.upload(**ghost_arrays)
         self.walls.sort()
 
@@ -231,6 +250,10 @@ class Simulation:
         with :meth:`set_params` stay as they are)."""
         self.time, self.steps = 0.0, 0
         self.dt_prev[None] = 0.0
+        if self.lifted_walls:                    # the gate back where it started
+            self._upload_walls(self.scene)
+            self.box_lift.fill(0.0)
+            self.box_velocity.fill(0.0)
         if self.water is not None:
             w = self.scene.water
             self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
@@ -260,11 +283,12 @@ class Simulation:
             self.water_rates(n)
             if self.renormalised_continuity:
                 self.renormalise_wall_continuity(n)
-        if self.soil is not None:                # both phases' rates from the same state
+        moving_soil = self.soil is not None and not self.rigid_skeleton
+        if moving_soil:                          # both phases' rates from the same state
             self.soil.rates()
         if self.water is not None:
             self.water_leapfrog(self.water.n)    # the one dt, then kick and drift
-        if self.soil is not None:
+        if moving_soil:
             self.soil.leapfrog()
         dt = float(self.dt[None])
         self.time += dt
@@ -272,9 +296,12 @@ class Simulation:
         failure = int(self.failure[None])
         if failure != _NO_FAILURE:
             self._raise_instability(failure)
+        if self.lifted_walls:                    # the gate to where it is at t_{n+1}
+            self.lift_walls(self.walls.n, self.time)
+            self.walls.sort()
         if self.water is not None:
             self.water.sort()
-        if self.soil is not None:
+        if moving_soil:
             self.soil.particles.sort()
         return dt
 
@@ -309,9 +336,49 @@ class Simulation:
         else:
             for k in ti.static(range(len(self.solid_boxes))):
                 lo, hi = ti.static(self.solid_boxes[k])
-                if lo[0] < x[0] < hi[0] and lo[1] < x[1] < hi[1]:
+                lift = 0.0
+                if ti.static(self.lifted_walls):
+                    lift = self.box_lift[k]
+                if lo[0] < x[0] < hi[0] and lo[1] + lift < x[1] < hi[1] + lift:
                     code = 4
         return code
+
+    @ti.kernel
+    def lift_walls(self, n_walls: ti.i32, time: ti.f64):
+        """A gate (``walls[].lift_speed``): each lifted box stands at min(U t, its lift
+        height) above where it started; its ghosts and their mirror points rise by this
+        step's share, and the ghost images take the velocity (0, rise/dt) (free slip about
+        it for the water, no slip for the soil). A box that has stopped rises no more."""
+        dt = self.dt[None]
+        for b in range(self.box_lift.shape[0]):
+            lift = ti.cast(ti.min(self.box_speed[b] * time, self.box_height[b]), self.real)
+            rise = ti.max(lift - self.box_lift[b], 0.0)
+            self.box_rise[b] = rise
+            self.box_lift[b] = lift
+            self.box_velocity[b] = ti.Vector([0.0, rise / dt], self.real)
+        for g in range(n_walls):
+            up = ti.Vector([0.0, self.box_rise[self.walls.box[g]]], self.real)
+            self.walls.x[g] += up
+            if ti.static(self.mirror_sampling):
+                self.walls.x_mirror[g] += up
+
+    @ti.func
+    def wall_push(self, g):
+        """What a moving wall adds to ghost g's velocity image: 2 max(u·n, 0) n, with u the
+        velocity of its box (lift_walls; 0 for a fixed wall) and n the wall's normal towards
+        the particles. A wall that advances on them pushes (the image's normal velocity is
+        then 2 u_n - ṽ_n, no penetration of a moving wall); one that recedes, as a lifted
+        gate's bottom does, is a wall at rest where it now stands and never sucks the water
+        or the soil after it (the image about u would recede at 2u, and its continuity pull
+        water into the gap as a jet faster than the head drives: a column released by a gate
+        lifted at 4 m/s then ran 20% ahead of one whose gate was removed). The tangential
+        motion of a gate changes no free-slip image, and the gate touches the bed with its
+        bottom face only."""
+        push = ti.Vector.zero(self.real, 2)
+        if ti.static(self.lifted_walls):
+            u, n = self.box_velocity[self.walls.box[g]], self.walls.normal[g]
+            push = 2.0 * ti.max(u.dot(n), 0.0) * n
+        return push
 
     # ----------------------------------------------------------- kernels
     @ti.func
@@ -371,6 +438,8 @@ class Simulation:
                 p = pressure_sum / weight_sum
                 v = boundary.free_slip_ghost_velocity(velocity_sum / weight_sum, toward_water,
                                                       through_corner)
+                if ti.static(self.lifted_walls):     # a gate that advances pushes
+                    v += self.wall_push(g)
             self.walls.p[g] = p
             self.walls.rho[g] = prm.rho0 + p / (prm.c0 * prm.c0)
             self.walls.v[g] = v
@@ -530,7 +599,10 @@ class Simulation:
         physics.coupling.interface_pair summed over them, with the water's α_Π and β_Π and
         the mean of both sound speeds; the water's σ_j = -p_j I from its EOS (E8). Returns
         (dρ_i/dt, dv_i/dt) shares. The other phase does not enter i's strain rate or its
-        diffusion: each phase keeps its own."""
+        diffusion: each phase keeps its own. With a rigid porous skeleton
+        (``materials.soil.skeleton``) only the water calls it, and takes the seepage drag
+        alone (coupling.porous_skeleton_pair), a soil particle at its own position included:
+        the drag weighs with W, not its gradient."""
         prm, sprm = self.params[None], self.soil.params[None]
         c_mean = 0.5 * (prm.c0 + sprm.sound_speed)
         drho = 0.0
@@ -540,7 +612,13 @@ class Simulation:
             for j in range(begin, end):
                 x_ij = xi - others.x[j]
                 r2 = x_ij.norm_sqr()
-                if self.min_r2 < r2 < self.support2:
+                if ti.static(self.rigid_skeleton):          # water through fixed pores
+                    if r2 < self.support2:
+                        acc += coupling.porous_skeleton_pair(
+                            rho_i, others.rho[j], others.mass[j], vi - others.v[j],
+                            self.w(ti.sqrt(r2), self.h), sprm.gamma_water, sprm.porosity,
+                            sprm.permeability)
+                elif self.min_r2 < r2 < self.support2:
                     r = ti.sqrt(r2)
                     rho_j = others.rho[j]
                     sigma_j = ti.Matrix.zero(self.real, 2, 2)
@@ -679,7 +757,8 @@ class Simulation:
         2017; physics/shifting.py), at most MAX_SHIFT Δx. Then the stability checks."""
         prm = self.params[None]
         c_fastest = prm.c0
-        if ti.static(self.coupled):      # one dt for both phases: the faster sound speed
+        if ti.static(self.coupled and not self.rigid_skeleton):
+            # one dt for both phases: the faster sound speed (a rigid skeleton has none)
             c_fastest = ti.max(prm.c0, self.soil.params[None].p_wave_speed)
         dt = ti.min(self._acoustic_and_force_step(c_fastest), prm.dt_viscous)
         kick = self._begin_leapfrog(dt)

@@ -131,7 +131,8 @@ class SoilPhase:
         by the geostatic increment σ_geo(x_g) - σ_geo(x_j) (physics.soil, as Adami et al.
         2012 carry water pressure), σ_g = Σ [σ_j + Δσ_geo] W_sj V_j / Σ W_sj V_j; its
         velocity is no-slip for a wall at rest, v_g = -ṽ (the interpolated soil velocity
-        reversed, so that the velocity across the face averages to zero)."""
+        reversed, so that the velocity across the face averages to zero), plus what a
+        moving gate that advances on the soil pushes (Simulation.wall_push)."""
         sim = self.sim
         prm = self.params[None]
         gravity = sim.params[None].gravity
@@ -166,6 +167,8 @@ class SoilPhase:
                 sigma = sigma_sum / weight_sum
                 sigma_zz = sigma_zz_sum / weight_sum
                 v = -velocity_sum / weight_sum
+                if ti.static(sim.lifted_walls):         # a gate that advances pushes
+                    v += sim.wall_push(g)
             sim.walls.soil_sigma[g] = sigma
             sim.walls.soil_sigma_zz[g] = sigma_zz
             sim.walls.soil_v[g] = v

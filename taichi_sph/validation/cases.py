@@ -268,6 +268,62 @@ def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
     return out
 
 
+def darcy_history(cfg: SceneConfig, run_dir: Path) -> dict[str, np.ndarray]:
+    """Water falling through a rigid porous skeleton (validation.darcy), frame by frame: the
+    core's mean pore velocity along gravity (the water at least ``margin``, two h by
+    default, from the tank's side walls, from the skeleton's top and bottom and from the
+    water's own top and bottom, where the drag's kernel sum is whole and the column's
+    pressure is free), its mean pressure, and how many particles it holds."""
+    from .interfaces import WATER
+
+    dc, dx = cfg.validation.darcy, cfg.numerics.dx
+    margin = dc.margin or 2.0 * cfg.numerics.h_over_dx * dx
+    g_vec = np.asarray(cfg.numerics.gravity, dtype=float)
+    down = g_vec / np.linalg.norm(g_vec)
+    soil = [b for b in cfg.bodies if b.phase == "soil"]
+    lo = np.min([b.min for b in soil], axis=0) + margin
+    hi = np.max([b.max for b in soil], axis=0) - margin
+    if cfg.tank is not None:
+        lo[0], hi[0] = max(lo[0], cfg.tank.min[0] + margin), min(hi[0], cfg.tank.max[0] - margin)
+    rows = []
+    for path in sorted((run_dir / "frames").glob("frame_*.npz")):
+        with np.load(path) as f:
+            water = np.broadcast_to(f["phase"], f["x"].shape[:1]) == WATER
+            x, v, p = f["x"][water], f["v"][water], f["p"][water]
+            t = float(f["time"])
+        core = (np.all((x >= lo) & (x <= hi), axis=1) & (x[:, 1] >= x[:, 1].min() + margin)
+                & (x[:, 1] <= x[:, 1].max() - margin))
+        speed = v[core] @ down
+        rows.append((t, float(np.mean(speed)) if core.any() else np.nan,
+                     float(np.mean(p[core])) if core.any() else np.nan, int(core.sum())))
+    t, speed, p, n = (np.array(c) for c in zip(*rows))
+    return {"time_s": t, "pore_velocity_m_s": speed, "mean_pressure_Pa": p, "core_particles": n}
+
+
+def _darcy(cfg: SceneConfig, run_dir: Path) -> dict:
+    """validation.darcy: the core's pore velocity, averaged over the frames from
+    settle_time on, against Darcy's k i / n for the unit gradient of gravity alone (E28 with
+    E29's kernel sum whole: the drag g n v / k balances g), the flux n v against k, and the
+    core's pressure against the column's hydrostatic scale ρ g H (a freely falling column
+    carries none)."""
+    soil = cfg.materials.soil
+    hist = darcy_history(cfg, run_dir)
+    late = hist["time_s"] >= cfg.validation.darcy.settle_time - 1e-12
+    expected = soil.permeability / soil.porosity
+    measured = float(np.nanmean(hist["pore_velocity_m_s"][late]))
+    water = [b for b in cfg.bodies if b.phase == "water"]
+    column = max(b.max[1] - b.min[1] for b in water)
+    scale = cfg.materials.water.density * _gravity(cfg) * column
+    return {"pore_velocity_m_s": measured, "darcy_pore_velocity_m_s": expected,
+            "relative_error": (measured - expected) / expected,
+            "darcy_flux_m_s": soil.porosity * measured, "permeability_m_s": soil.permeability,
+            "relaxation_time_s": soil.permeability / (soil.porosity * _gravity(cfg)),
+            "frames_averaged": int(np.count_nonzero(late)),
+            "core_particles_min": int(np.min(hist["core_particles"][late])),
+            "core_pressure_max_over_rho_g_H": float(np.nanmax(np.abs(
+                hist["mean_pressure_Pa"][late])) / scale)}
+
+
 def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np.ndarray]]:
     """interfaces.csv (written by evaluate_run) as {requested time: {"x", "z1", "z2", "z3"}},
     each time's profile the one read off the frame nearest it."""
@@ -313,6 +369,8 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
         out["soil_collapse"] = _soil_collapse(cfg, run_dir)
     if v.interfaces is not None:
         out["interfaces"] = _interfaces(cfg, run_dir)
+    if v.darcy is not None:
+        out["darcy"] = _darcy(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
@@ -347,6 +405,14 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
             run_dir / "front.png", series,
             {Path(r).stem: load_series(r) for r in v.front.references},
             f"{cfg.case.name}: surge front"))
+    if v.darcy is not None:
+        soil = cfg.materials.soil
+        hist = darcy_history(cfg, run_dir)
+        written.append(plots.plot_darcy(
+            run_dir / "darcy.png", hist["time_s"], hist["pore_velocity_m_s"],
+            soil.permeability / soil.porosity,
+            soil.permeability / (soil.porosity * _gravity(cfg)), label,
+            f"{cfg.case.name}: k = {soil.permeability:g} m/s, n = {soil.porosity:g}"))
     if v.interfaces is not None and (run_dir / "interfaces.csv").exists():
         written.append(plots.plot_interfaces(run_dir / "interfaces.png",
                                              {label: read_interfaces(cfg, run_dir)},

@@ -257,3 +257,20 @@ def plot_interfaces(path: str | pathlib.Path, runs: Mapping[str, Mapping[float, 
     ax.set_xlabel("x [m]")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_darcy(path: str | pathlib.Path, t: ArrayLike, pore_velocity: ArrayLike,
+               darcy_velocity: float, relaxation_time: float, label: str,
+               title: str) -> pathlib.Path:
+    """The pore velocity of water falling through a rigid porous skeleton against time, with
+    Darcy's k/n for a unit gradient and the relaxation (k/n)(1 - exp(-t/τ)), τ = k/(n g),
+    that the drag E28–E29 gives a column released at rest."""
+    fig, ax = _new_axes(title, "t (s)", "pore velocity along g (m/s)")
+    t = np.asarray(t, dtype=float)
+    fine = np.linspace(0.0, float(t.max()), 400)
+    ax.plot(fine, darcy_velocity * (1.0 - np.exp(-fine / relaxation_time)), "k--",
+            label=f"Darcy: k/n = {darcy_velocity:.4g} m/s, relaxing over k/(n g)")
+    ax.plot(t, pore_velocity, "o-", ms=3, label=f"{label}, the column's core")
+    ax.set_ylim(0.0, 1.3 * darcy_velocity)
+    ax.legend(loc="lower right")
+    return _save(fig, path)

@@ -100,3 +100,39 @@ def test_the_plan_names_the_coupling_only_in_a_coupled_scene():
         cfg = load_config(config, ["numerics.dx=0.02"])
         plan = build_plan(cfg, build_scene(cfg).counts)
         assert not plan.coupled and not any("seepage" in p.does for p in plan.passes)
+
+
+@pytest.mark.parametrize("permeability", [0.05, 0.02])
+def test_water_falls_through_a_rigid_porous_skeleton_at_darcys_pore_velocity(tmp_path,
+                                                                             permeability):
+    """configs/checks/darcy_column.toml at Δx = 1 cm: a column of water released inside a
+    rigid porous skeleton, driven by gravity alone (a unit hydraulic gradient), settles at
+    the pore velocity k/n of Darcy's law (flux n v = k) within 2%, linear in k, with no
+    pressure in its core (less than 1% of ρ g H); the skeleton does not move."""
+    cfg = load_config("configs/checks/darcy_column.toml",
+                      ["numerics.dx=0.01", f"materials.soil.permeability={permeability}"])
+    s = run_case(cfg, tmp_path / "run", progress=False).summary
+    assert s["status"] == "completed"
+    d = s["metrics"]["darcy"]
+    assert d["darcy_pore_velocity_m_s"] == pytest.approx(permeability / 0.47)
+    assert abs(d["relative_error"]) < 0.02, d
+    assert d["darcy_flux_m_s"] == pytest.approx(permeability, rel=0.02)
+    assert d["core_particles_min"] >= 50 and d["frames_averaged"] >= 10
+    assert d["core_pressure_max_over_rho_g_H"] < 0.01
+    frame = np.load(sorted((tmp_path / "run" / "frames").glob("frame_*.npz"))[-1])
+    soil = frame["phase"] == 1
+    assert np.abs(frame["displacement"][soil]).max() < 1e-6      # f32 positions: unmoved
+    assert s["metrics"]["energy"]["largest_rise_over_initial"] <= 0.0   # the drag dissipates
+
+
+def test_a_rigid_skeleton_runs_no_soil_pass_and_takes_the_water_s_time_step():
+    cfg = load_config("configs/checks/darcy_column.toml")
+    plan = build_plan(cfg, build_scene(cfg).counts)
+    assert plan.coupled and plan.rigid_skeleton and plan.stress_diffusion == "none"
+    assert not {"soil_sort", "walls_from_soil", "soil_rates", "soil_leapfrog"} & set(
+        plan.pass_names)
+    water_rates = next(p for p in plan.passes if p.name == "water_rates")
+    assert "seepage force only" in water_rates.does and "shared momentum" not in water_rates.does
+    scene = build_scene(cfg)
+    assert plan.limits.acoustic == pytest.approx(cfg.numerics.cfl * scene.h
+                                                 / plan.sound_speed.value)

@@ -538,7 +538,7 @@ SOIL_BAD_INPUTS = [
      "validation.soil_collapse.failure_line", "'soil_collapse_bui2008/nope.csv'",
      "a file inside taichi_sph/reference/"),
     ("soil validation without frames", _set("run", "output_interval", value=0.0),
-     "run.output_interval", "0.0", "validation.soil_collapse reads the run's final frame"),
+     "run.output_interval", "0.0", "validation.soil_collapse reads the run's frames"),
     ("negative permeability", _set("materials", "soil", "permeability", value=-1.0),
      "materials.soil.permeability", "-1.0", "a permeability k ≥ 0 in m/s"),
     ("porosity of 1", _set("materials", "soil", "porosity", value=1.0),
@@ -570,3 +570,66 @@ def test_interface_output_keys_are_checked(override, key, shown, phrase):
     apply_overrides(raw, [override])
     _assert_rejected(raw, "erodible_dam_break.toml", key, shown, phrase)
 
+
+
+# ---------------------------------------------------------------- extends, gates, skeleton
+def test_a_config_extends_another_merging_its_tables(tmp_path):
+    """The lifted-gate dam break is the erodible one plus a gate: every value it does not
+    set is the base's, its tables merged key by key and its [[walls]] added."""
+    base = load_config(REPO / "configs" / "erodible_dam_break.toml")
+    gated = load_config(REPO / "configs" / "erodible_dam_break_lifted_gate.toml")
+    assert gated.case.name == "erodible_dam_break_lifted_gate"
+    assert gated.case.description != base.case.description
+    assert gated.materials == base.materials and gated.bodies == base.bodies
+    assert gated.validation == base.validation and gated.numerics == base.numerics
+    assert [(w.name, w.lift_speed) for w in gated.walls] == [("gate", 2.0)]
+    # --set applies on top of both
+    fine = load_config(REPO / "configs" / "erodible_dam_break_lifted_gate.toml",
+                       ["numerics.dx=0.005"])
+    assert fine.numerics.dx == 0.005 and fine.walls == gated.walls
+
+
+def test_extends_names_a_missing_base_or_a_cycle(tmp_path):
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text('extends = "missing.toml"\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"extends \(in a.toml\) = .*missing.toml.*an "
+                                          r"existing TOML file"):
+        load_config(a)
+    a.write_text('extends = "b.toml"\n', encoding="utf-8")
+    b.write_text('extends = "a.toml"\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"does not extend this one again \(the chain: "
+                                          r"a.toml -> b.toml -> a.toml\)"):
+        load_config(a)
+    a.write_text("extends = 3\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="extends = 3"):
+        load_config(a)
+
+
+GATE_AND_SKELETON_BAD_INPUTS = [
+    ("erodible_dam_break_lifted_gate.toml", "walls[0].lift_speed=-1.0", "walls[0].lift_speed",
+     "-1.0", "a speed ≥ 0 in m/s"),
+    ("erodible_dam_break_lifted_gate.toml", "walls[0].lift_height=-0.1", "walls[0].lift_height",
+     "-0.1", "a height ≥ 0 in m"),
+    ("erodible_dam_break_lifted_gate.toml",
+     'walls=[{name="gate", min=[3.0, 0.1], max=[3.03, 0.5], lift_height=0.3}]',
+     "walls[0].lift_height", "0.3", "only a lifted box rises"),
+    ("checks/darcy_column.toml", 'materials.soil.skeleton="porous"', "materials.soil.skeleton",
+     "'porous'", "'deformable', 'rigid_porous'"),
+    ("checks/darcy_column.toml", 'materials.soil.skeleton="deformable"', "bodies[1]",
+     "[[0.0, 0.25], [0.2, 0.35]]", "a body clear of bodies[0] (skeleton)"),
+    ("erodible_dam_break.toml", "validation.darcy={settle_time=0.1}", "validation.darcy",
+     "(table)", 'materials.soil.skeleton = "rigid_porous"'),
+    ("checks/darcy_column.toml", "validation.darcy.settle_time=0.5",
+     "validation.darcy.settle_time", "0.5", "a time in [0, run.end_time = 0.5) s"),
+]
+
+
+@pytest.mark.parametrize("config, override, key, shown, phrase",
+                         GATE_AND_SKELETON_BAD_INPUTS,
+                         ids=[row[2] + " " + row[3] for row in GATE_AND_SKELETON_BAD_INPUTS])
+def test_gate_and_skeleton_keys_are_checked(config, override, key, shown, phrase):
+    from taichi_sph.config.loader import _read_toml      # the raw dict, its base merged in
+
+    raw = _read_toml(REPO / "configs" / config, [])
+    apply_overrides(raw, [override])
+    _assert_rejected(raw, Path(config).name, key, shown, phrase)
