@@ -33,6 +33,7 @@ WallContinuity = Literal["standard", "renormalised"]
 ProbeQuantity = Literal["pressure", "wall_force"]
 StressDiffusion = Literal["none", "feng2021"]
 StressDiffusionRegion = Literal["interior", "everywhere"]
+InterfaceStress = Literal["both", "water_pressure"]
 AtRestRatio = Literal["jaky", "elastic"]
 SoilSkeleton = Literal["deformable", "rigid_porous"]
 ProbeInterpolation = Literal["shepard", "linear"]
@@ -174,6 +175,17 @@ class NumericsConfig:
         "run-out gives way (its lowest particle ends 0.1 Δx above the floor, against 0.45 Δx "
         "in the interior only) and a cohesive column's face creeps (6.0 mm in 1 s, against "
         "1.5 mm); see benchmarks/RESULTS_soil.md", "interior")
+    interface_stress: InterfaceStress = doc(
+        "the stress a water–soil pair carries in E2's shared momentum: water_pressure (the "
+        "default: the water's pressure on both sides, continued hydrostatically to the soil "
+        "particle as Adami et al. 2012 continue it into a wall, the traction the water puts on "
+        "the soil's face) or both (E2 as written, (σ_i + σ_j)/(ρ_i ρ_j) with each side's own "
+        "stress). With both, the kernel smooths the kink in the stress gradient at the bed's "
+        "face, so the water and the soil there push apart at rest (by 0.4 g at Δx = 1 cm); "
+        "only a stiff seepage drag holds them, and a saturated bed under still water stays "
+        "at rest for k = 5e-4 m/s (0.2% of sqrt(gH)) but not for 5e-3 (4.9%) or more. With "
+        "water_pressure it stays at rest whatever k (0.17%); benchmarks/RESULTS_coupled.md",
+        "water_pressure")
 
 
 @dataclass(frozen=True, kw_only=True)

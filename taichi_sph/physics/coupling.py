@@ -1,7 +1,8 @@
 """Water–soil coupling: what a pair of particles of different phases exchange.
 
 Both phases share E2's momentum (the pair's stress sum, with σ = -p I for the water, comes
-from ``soil.stress_acceleration``); on top of it the seepage force of Darcy's law (E28),
+from ``soil.stress_acceleration``; by default the pair carries the water's pressure on the
+soil's side too, ``water_stress_continued``); on top of it the seepage force of Darcy's law (E28),
 applied to pairs of different phases only, as the paper does after Fourtakas & Rogers 2016
 (E29). Notation as MODEL.md; f is a force per unit volume.
 """
@@ -26,10 +27,28 @@ def seepage_acceleration(force, mass_j, rho_i, rho_j, w_ij):
 
 
 @ti.func
+def water_stress_continued(sigma_water, rho_water, gravity, offset):
+    """The water's stress -p I continued hydrostatically by ``offset`` (from the water
+    particle to the soil one): -(p + ρ_w g·offset) I, as Adami et al. 2012 continue the
+    pressure into a wall (g·offset > 0 below the water particle). With
+    ``numerics.interface_stress = "water_pressure"`` a water–soil pair carries this in E2
+    in place of the soil's own stress: the water loads the soil's face with its pressure,
+    and a bed at rest under still water is then in balance with no drag (the soil's stress
+    has a steeper gradient than the water's, a kink the kernel smooths into a push)."""
+    continued = sigma_water
+    extra = rho_water * gravity.dot(offset)
+    continued[0, 0] -= extra
+    continued[1, 1] -= extra
+    return continued
+
+
+@ti.func
 def interface_pair(sigma_i, sigma_j, rho_i, rho_j, mass_j, x_ij, v_ij, r2, h, grad_w, w_ij,
                    c_mean, alpha, beta, gamma_water, porosity, permeability):
     """What particle j of the other phase does to particle i, one pair, the same on either
-    side: continuity (E2), the shared momentum with both stresses (E2; the water's σ = -p I),
+    side: continuity (E2), the shared momentum with the stresses the pair carries (E2; the
+    water's σ = -p I, and on the soil's side its own or the water's continued to it,
+    ``water_stress_continued``),
     Monaghan's artificial viscosity (E3–E6) with the pair's mean sound speed, and the seepage
     drag (E28–E29), which opposes the pair's relative velocity v_ij on both: the soil takes
     what the water gives up. Returns (dρ_i/dt share, dv_i/dt share)."""

@@ -57,7 +57,9 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     rigid_skeleton = has_soil and cfg.materials.soil.skeleton == "rigid_porous"
     stress_diffusion = n.stress_diffusion if has_soil and not rigid_skeleton else "none"
     lifted_walls = has_walls and any(w.lift_speed > 0 for w in cfg.walls)
-    coupling = ("the soil around it: the shared momentum with the soil's stress (E2), "
+    carried = ("the water's pressure continued to the soil" if n.interface_stress ==
+               "water_pressure" else "both phases' stresses")
+    coupling = (f"the soil around it: the shared momentum carrying {carried} (E2), "
                 "continuity, artificial viscosity, the seepage force (E28–E29)")
     if rigid_skeleton:
         coupling = ("the rigid porous soil around it: the seepage force only (E28–E29), the "
@@ -141,8 +143,7 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
         if has_walls:
             terms.append("ghost walls (no slip)")
         if coupled:
-            terms.append(coupling.replace("the soil's stress", "the water's pressure")
-                         .replace("the soil around", "the water around"))
+            terms.append(coupling.replace("the soil around", "the water around"))
         passes.append(Pass("soil_rates", "one fused neighbour loop: " + ", ".join(terms)))
         passes.append(Pass("soil_leapfrog",
                            "leap-frog (E32) with the stress at the half step, return mapping "

@@ -117,6 +117,9 @@ class Simulation:
         self.has_water = plan.has_water
         self.coupled = plan.coupled          # water and soil: shared momentum and seepage
         self.rigid_skeleton = plan.rigid_skeleton    # the soil fixed, porous: seepage only
+        # numerics.interface_stress = "water_pressure": a water–soil pair carries the water's
+        # pressure, continued hydrostatically to the soil particle
+        self.interface_water_pressure = cfg.numerics.interface_stress == "water_pressure"
         self.params = ti.Struct.field({
             "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
             "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
@@ -597,7 +600,11 @@ class Simulation:
         """What the particles of the other phase (``others``: the soil around a water
         particle, or the water around a soil one) do to particle i in a coupled scene:
         physics.coupling.interface_pair summed over them, with the water's α_Π and β_Π and
-        the mean of both sound speeds; the water's σ_j = -p_j I from its EOS (E8). Returns
+        the mean of both sound speeds; the water's σ_j = -p_j I from its EOS (E8). With
+        ``numerics.interface_stress = "water_pressure"`` (the default) the pair's soil side
+        carries the water's stress continued to it (coupling.water_stress_continued) in
+        place of the soil's own, the same on both sides of the pair, so what one gains the
+        other loses; with "both", each side's own stress (E2 as written). Returns
         (dρ_i/dt, dv_i/dt) shares. The other phase does not enter i's strain rate or its
         diffusion: each phase keeps its own. With a rigid porous skeleton
         (``materials.soil.skeleton``) only the water calls it, and takes the seepage drag
@@ -622,13 +629,20 @@ class Simulation:
                     r = ti.sqrt(r2)
                     rho_j = others.rho[j]
                     sigma_j = ti.Matrix.zero(self.real, 2, 2)
+                    sigma_pair_i = sigma_i       # what i's side of the pair carries
                     if ti.static(others.name == "soil"):
                         sigma_j = others.sigma[j]
+                        if ti.static(self.interface_water_pressure):   # i water, j soil
+                            sigma_j = coupling.water_stress_continued(sigma_i, rho_i,
+                                                                      prm.gravity, -x_ij)
                     else:
                         sigma_j = -fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) \
                             * ti.Matrix.identity(self.real, 2)
+                        if ti.static(self.interface_water_pressure):   # i soil, j water
+                            sigma_pair_i = coupling.water_stress_continued(sigma_j, rho_j,
+                                                                           prm.gravity, x_ij)
                     d, a = coupling.interface_pair(
-                        sigma_i, sigma_j, rho_i, rho_j, others.mass[j], x_ij, vi - others.v[j],
+                        sigma_pair_i, sigma_j, rho_i, rho_j, others.mass[j], x_ij, vi - others.v[j],
                         r2, self.h, self._grad_w(x_ij, r), self.w(r, self.h), c_mean,
                         prm.alpha, prm.beta, sprm.gamma_water, sprm.porosity,
                         sprm.permeability)

@@ -136,3 +136,19 @@ def test_a_rigid_skeleton_runs_no_soil_pass_and_takes_the_water_s_time_step():
     scene = build_scene(cfg)
     assert plan.limits.acoustic == pytest.approx(cfg.numerics.cfl * scene.h
                                                  / plan.sound_speed.value)
+
+
+@pytest.mark.parametrize("permeability", [5e-3, 1.0])
+def test_a_saturated_bed_stays_at_rest_whatever_its_permeability(tmp_path, permeability):
+    """With the pair carrying the water's pressure to the soil's face (the default
+    numerics.interface_stress), rest is a balance of the stresses alone, not of a stiff
+    seepage drag: Δx = 1 cm, 1 s, k ten and two thousand times the bed's, nothing faster
+    than 0.5% of sqrt(gH) (E2 as written, "both", reaches 4.9% and 10.9% here), pressure
+    and stress within 3%."""
+    cfg = load_config("configs/checks/saturated_layer.toml",
+                      ["numerics.dx=0.01", f"materials.soil.permeability={permeability}"])
+    m = run_case(cfg, tmp_path / "run", progress=False).summary["metrics"]
+    assert m["hydrostatic"]["max_speed_over_sqrt_gH"] < 0.005
+    assert m["geostatic"]["max_speed_over_sqrt_gH"] < 0.005
+    assert m["hydrostatic"]["layer_pressure_max_rel_error"] < 0.03
+    assert m["geostatic"]["layer_sigma_yy_max_rel_error"] < 0.03
