@@ -472,6 +472,11 @@ def _check_validation(cfg: SceneConfig, source) -> None:
         _require(cfg.domain.min[0] <= it.gate_x <= cfg.domain.max[0],
                  "validation.interfaces.gate_x", it.gate_x,
                  f"an x inside the domain, {cfg.domain.min[0]}–{cfg.domain.max[0]} m", source)
+        for i, ref in enumerate(it.references):
+            key = f"validation.interfaces.references[{i}]"
+            _require(any(abs(ref.time - t) < 1e-9 for t in it.times), f"{key}.time", ref.time,
+                     f"one of validation.interfaces.times = {list(it.times)}", source)
+            _check_reference(ref.file, f"{key}.file", source, reference_path)
     if v.darcy is not None:
         soil = cfg.materials.soil
         _require("water" in phases and "soil" in phases and soil is not None

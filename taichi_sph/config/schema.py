@@ -34,6 +34,7 @@ ProbeQuantity = Literal["pressure", "wall_force"]
 StressDiffusion = Literal["none", "feng2021"]
 StressDiffusionRegion = Literal["interior", "everywhere"]
 InterfaceStress = Literal["both", "water_pressure"]
+InterfaceName = Literal["z1", "z2", "z3"]
 AtRestRatio = Literal["jaky", "elastic"]
 SoilSkeleton = Literal["deformable", "rigid_porous"]
 ProbeInterpolation = Literal["shepard", "linear"]
@@ -379,6 +380,18 @@ class DarcyCheck:
 
 
 @dataclass(frozen=True, kw_only=True)
+class InterfaceReference:
+    time: float = doc("the simulated time the profile is compared at, s: one of "
+                      "validation.interfaces.times", required=True)
+    interface: InterfaceName = doc("which interface: z1 (free surface), z2 (water–sediment) or "
+                                   "z3 (erodible–immobile)", required=True)
+    file: str = doc("the measured profile, headerless x,y rows in m, a path inside "
+                    "taichi_sph/reference/ (none is shipped for the erodible dam break: "
+                    "shared/data/README.md)", required=True)
+    label: str = doc("legend label for the reference", "experiment")
+
+
+@dataclass(frozen=True, kw_only=True)
 class InterfaceOutput:
     times: tuple[float, ...] = doc("simulated times at which the interfaces are read off the "
                                    "nearest frame, s", required=True)
@@ -386,6 +399,10 @@ class InterfaceOutput:
     gate_x: float = doc("x of the gate that held the water, m: the eroded depth is read "
                         "within 0.2 m of it", required=True)
     bed_top: float = doc("initial height of the bed's top, m", required=True)
+    references: tuple[InterfaceReference, ...] = doc(
+        "measured profiles, each compared with its interface at its time by E34's RMSE, "
+        "sqrt(mean (Y_i - f(x_i))²) over its points where the simulated interface is defined",
+        factory=tuple)
 
 
 @dataclass(frozen=True, kw_only=True)

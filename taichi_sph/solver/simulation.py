@@ -91,6 +91,7 @@ class Simulation:
         self.hold_tension = cfg.numerics.wall_tension == "hold_off_face"
         self.hold_distance = HOLD_OFF_FACE * cfg.numerics.dx
         self.lifted_walls = plan.lifted_walls        # a gate rises: its ghosts move
+        self.gate_moved = False                      # since the ghosts were uploaded
         # the wall's own normal: for the geometric normal, the held tension, a moving gate
         self.ghost_normals = self.geometric_normal or self.hold_tension or self.lifted_walls
         # Where the velocity is mirrored about the wall's own normal, a corner ghost takes
@@ -253,10 +254,11 @@ class Simulation:
         with :meth:`set_params` stay as they are)."""
         self.time, self.steps = 0.0, 0
         self.dt_prev[None] = 0.0
-        if self.lifted_walls:                    # the gate back where it started
+        if self.lifted_walls and self.gate_moved:     # the gate back where it started
             self._upload_walls(self.scene)
             self.box_lift.fill(0.0)
             self.box_velocity.fill(0.0)
+        self.gate_moved = False
         if self.water is not None:
             w = self.scene.water
             self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
@@ -302,6 +304,7 @@ class Simulation:
         if self.lifted_walls:                    # the gate to where it is at t_{n+1}
             self.lift_walls(self.walls.n, self.time)
             self.walls.sort()
+            self.gate_moved = True
         if self.water is not None:
             self.water.sort()
         if moving_soil:

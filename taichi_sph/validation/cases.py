@@ -261,6 +261,12 @@ def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
         out[f"{t:g}"] = {"frame_time_s": float(f["time"]), "water_front_x_m": float(front),
                          "eroded_depth_m": float(it.bed_top - np.nanmin(prof["z2"][near])),
                          "erodible_depth_m": float(it.bed_top - np.nanmin(prof["z3"][near]))}
+        compared = [r for r in it.references if abs(r.time - t) < 1e-9]
+        if compared:
+            out[f"{t:g}"]["references"] = [
+                {"file": r.file, "interface": r.interface, "label": r.label,
+                 **profile_rmse(prof["x"], prof[r.interface], *load_points(r.file))}
+                for r in compared]
     with open(run_dir / "interfaces.csv", "w", encoding="utf-8") as fh:
         fh.write("time_s,x_m,z1_m,z2_m,z3_m\n")
         for r in rows:
@@ -322,6 +328,25 @@ def _darcy(cfg: SceneConfig, run_dir: Path) -> dict:
             "core_particles_min": int(np.min(hist["core_particles"][late])),
             "core_pressure_max_over_rho_g_H": float(np.nanmax(np.abs(
                 hist["mean_pressure_Pa"][late])) / scale)}
+
+
+def profile_rmse(x_bins, z_bins, x_ref, y_ref) -> dict:
+    """E34: RMSE = sqrt((1/N) Σ (Y_i - f(x_i))²) of a measured profile (x_ref, y_ref)
+    against a simulated interface f given on bin centres (NaN where a bin holds none of
+    it), linear between centres. Only points between two defined centres count (N of the
+    total are reported): a profile is not extrapolated past the interface's ends or gaps."""
+    x_bins, z_bins = np.asarray(x_bins, float), np.asarray(z_bins, float)
+    x_ref, y_ref = np.asarray(x_ref, float), np.asarray(y_ref, float)
+    k = np.searchsorted(x_bins, x_ref, side="right")
+    inside = (k > 0) & (k < x_bins.size)
+    lo, hi = np.clip(k - 1, 0, x_bins.size - 1), np.clip(k, 0, x_bins.size - 1)
+    ok = inside & np.isfinite(z_bins[lo]) & np.isfinite(z_bins[hi])
+    out = {"points_compared": int(ok.sum()), "points_total": int(x_ref.size),
+           "rmse_m": float("nan")}
+    if ok.any():
+        f = np.interp(x_ref[ok], x_bins, np.nan_to_num(z_bins))
+        out["rmse_m"] = float(np.sqrt(np.mean((y_ref[ok] - f) ** 2)))
+    return out
 
 
 def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np.ndarray]]:
@@ -414,9 +439,11 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
             soil.permeability / (soil.porosity * _gravity(cfg)), label,
             f"{cfg.case.name}: k = {soil.permeability:g} m/s, n = {soil.porosity:g}"))
     if v.interfaces is not None and (run_dir / "interfaces.csv").exists():
+        refs = [(r.time, r.interface, r.label, load_points(r.file))
+                for r in v.interfaces.references]
         written.append(plots.plot_interfaces(run_dir / "interfaces.png",
                                              {label: read_interfaces(cfg, run_dir)},
-                                             cfg.case.name))
+                                             cfg.case.name, references=refs))
     if v.soil_collapse is not None:
         from . import soil
 

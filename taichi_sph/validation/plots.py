@@ -230,10 +230,13 @@ INTERFACE_NAMES = {"z1": "free surface z1", "z2": "water–sediment z2",
 
 
 def plot_interfaces(path: str | pathlib.Path, runs: Mapping[str, Mapping[float, Mapping]],
-                    title: str, x_range: tuple[float, float] | None = None) -> pathlib.Path:
+                    title: str, x_range: tuple[float, float] | None = None,
+                    references: Sequence[tuple[float, str, str, Series]] = ()) -> pathlib.Path:
     """The three interfaces of the paper's figure 10 at each time, one panel per time, every
     run overlaid (``runs``: label → {time: {"x", "z1", "z2", "z3"}}; a run's line style tells
-    it apart, the colour the interface, as the paper draws them). Returns the PNG path."""
+    it apart, the colour the interface, as the paper draws them), and measured profiles as
+    markers in their interface's colour (``references``: (time, interface, label, (x, y))).
+    Returns the PNG path."""
     times = sorted({t for profiles in runs.values() for t in profiles})
     fig = Figure(figsize=(10.0, 2.2 * len(times) + 0.6))
     FigureCanvasAgg(fig)
@@ -249,6 +252,10 @@ def plot_interfaces(path: str | pathlib.Path, runs: Mapping[str, Mapping[float, 
                 continue
             for z in ("z1", "z2", "z3"):
                 ax.plot(prof["x"], prof[z], style, color=INTERFACE_COLOURS[z], linewidth=1.0,
+                        label=f"{INTERFACE_NAMES[z]}, {label}")
+        for t_ref, z, label, (xr, yr) in references:
+            if abs(t_ref - t) < 1e-9:
+                ax.plot(xr, yr, "o", ms=3, mfc="none", color=INTERFACE_COLOURS[z],
                         label=f"{INTERFACE_NAMES[z]}, {label}")
         if x_range is not None:
             ax.set_xlim(*x_range)

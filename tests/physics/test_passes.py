@@ -32,7 +32,17 @@ def test_water_scene_launches_only_its_plan(tmp_path):
     assert all(k.startswith(("snode_", "ext_arr_", "fill_", "tensor_to_", "matrix_to_",
                              "vector_to_", "ndarray_", "field_"))
                or "numpy" in k or "ext_arr" in k for k in others), others
-    assert not any(word in k for k in launched for word in ("soil", "coupl", "seep", "inflow"))
+    assert not any(word in k for k in launched
+                   for word in ("soil", "coupl", "seep", "inflow", "lift"))
+
+
+def test_a_lifted_gate_adds_its_pass_and_sorts_the_walls_every_step(tmp_path):
+    """The dam break held by a gate lifted at 2 m/s: lift_walls once a step, and the walls
+    re-sorted with it (one sort more per step than the water's)."""
+    launched, steps = _launched(tmp_path, [
+        'walls=[{name="gate", min=[1.2, 0.0], max=[1.35, 0.8], lift_speed=2.0}]'])
+    assert launched["lift_walls"] == steps
+    assert launched["_sort"] == 2 * steps + 2
 
 
 @pytest.mark.parametrize("override, kernel", [

@@ -74,3 +74,41 @@ def test_the_interfaces_plot_is_written(run_dir):
     written = write_plots(cfg, run_dir)
     assert run_dir / "interfaces.png" in written
     assert (run_dir / "interfaces.png").stat().st_size > 10_000
+
+
+def test_e34_rmse_against_a_reference_profile(run_dir):
+    """E34 against a profile given in the config (here Bui's soil-collapse surface, used only
+    as x, y points with a known answer: the synthetic z1 is 0.3 m flat over x = 0.005–1.995
+    m, so the RMSE is that of y - 0.3 over the points in that span)."""
+    from taichi_sph.validation.reference import load_points
+    ref = "soil_collapse_bui2008/bui2008_exp_final_surface.csv"
+    cfg = load_config("configs/erodible_dam_break.toml",
+                      ["validation.interfaces.times=[0.25, 0.5]", "run.end_time=0.5",
+                       f'validation.interfaces.references=[{{time=0.5, interface="z1", '
+                       f'file="{ref}", label="a known profile"}}]'])
+    m = evaluate_run(cfg, run_dir)["interfaces"]
+    assert "references" not in m["0.25"]
+    (got,) = m["0.5"]["references"]
+    x, y = load_points(ref)
+    inside = (x > 0.005) & (x < 1.995)
+    assert got["points_total"] == x.size and got["points_compared"] == int(inside.sum()) > 5
+    assert got["rmse_m"] == pytest.approx(np.sqrt(np.mean((y[inside] - 0.3) ** 2)), rel=1e-9)
+    assert got["interface"] == "z1" and got["label"] == "a known profile"
+
+
+def test_profile_rmse_skips_gaps_and_ends():
+    from taichi_sph.validation.cases import profile_rmse
+    x = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    z = np.array([1.0, 1.0, np.nan, 2.0, 2.0])
+    out = profile_rmse(x, z, [-1.0, 0.5, 1.5, 3.5, 5.0], [1.0, 1.5, 9.0, 2.5, 9.0])
+    assert out["points_compared"] == 2 and out["points_total"] == 5
+    assert out["rmse_m"] == pytest.approx(0.5)
+
+
+def test_a_reference_at_a_time_not_written_is_refused():
+    from taichi_sph.config.loader import ConfigError
+    with pytest.raises(ConfigError, match=r"validation.interfaces.references\[0\].time = 0.3.*"
+                                          r"one of validation.interfaces.times"):
+        load_config("configs/erodible_dam_break.toml", [
+            'validation.interfaces.references=[{time=0.3, interface="z2", '
+            'file="soil_collapse_bui2008/bui2008_exp_final_surface.csv"}]'])
