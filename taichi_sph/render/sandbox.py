@@ -5,9 +5,10 @@ What a slider changes is a run-time value of the solver (its parameter struct, r
 kernels at every step), so it applies live and no kernel recompiles: δ of the density
 diffusion (E12), α_Π and β_Π of the artificial viscosity (E3–E6), and the time scale
 (simulated seconds per second shown); in a soil scene ζ of the stress diffusion (E24), the
-soil's α_Π and β_Π, and its friction angle and cohesion (α_φ and k_c of E15–E16 follow). The
-choices frozen with ``ti.static`` at the first compile (kernel, diffusion variant, which terms
-run) are not offered. The permeability joins the sliders with the coupling.
+soil's α_Π and β_Π, and its friction angle and cohesion (α_φ and k_c of E15–E16 follow), and
+in a scene of water and soil the soil's knobs and its permeability k (the seepage force E28).
+The choices frozen with ``ti.static`` at the first compile (kernel, diffusion variant, which
+terms run) are not offered.
 
 The picture is the same :class:`FrameRenderer` as the videos (headless rasteriser, shown with
 ``canvas.set_image``), with GGUI's widgets drawn over it; it needs a display (Xvfb will do).
@@ -42,6 +43,7 @@ SOIL_KNOBS = (Knob("zeta", "zeta, stress diff. E24", 0.0, 0.5),
               Knob("beta", "beta, visc. E3", 0.0, 2.0),
               Knob("friction_angle", "phi, degrees E15", 0.0, 45.0),
               Knob("cohesion", "c, Pa E16", 0.0, 5000.0))
+COUPLING_KNOBS = (Knob("permeability", "k, m/s seepage E28", 1e-5, 0.05),)
 STRENGTH = ("friction_angle", "cohesion")     # set through SoilPhase.set_strength
 
 
@@ -61,12 +63,15 @@ class Sandbox:
         self.ti, self.cfg, self.log = ti, cfg, log
         self.sim = Simulation(scene, plan, real=backend["real"],
                               deterministic=backend["deterministic"])
-        self.phase = "soil" if plan.has_soil else "water"
+        self.phase = "soil" if plan.has_soil else "water"      # whose constants the knobs set
+        self.phases = [p for p, on in (("water", plan.has_water), ("soil", plan.has_soil)) if on]
         self.knobs = SOIL_KNOBS if plan.has_soil else WATER_KNOBS
+        if plan.coupled and not plan.rigid_skeleton:
+            self.knobs = SOIL_KNOBS + COUPLING_KNOBS
         self.time_scale = 0.25          # simulated s per shown s: slow motion by default
         self.paused = False
         self.frames = 0
-        first = Snapshot.from_arrays(0.0, self.phase, self._state())
+        first = self._snapshot()
         self.renderer = FrameRenderer(cfg, scene.wall_x, first, backend="headless", log=log)
         self.width, self.height = self.renderer.view.width, self.renderer.view.height
         self.panel_height = 0.36
@@ -102,8 +107,12 @@ class Sandbox:
             return float(getattr(self.sim.soil, param))
         return float(getattr(self.sim.soil.params[None], param))
 
-    def _state(self) -> dict:
-        return self.sim.soil_state() if self.phase == "soil" else self.sim.water_state()
+    def _snapshot(self) -> Snapshot:
+        """What is drawn: every phase of the scene (and a lifted gate where it is), as a
+        frame of the run holds them."""
+        from ..driver import _frame, _states
+        phase, arrays = _frame(_states(self.sim, self.phases), self.sim)
+        return Snapshot.from_arrays(self.sim.time, phase, arrays)
 
     def toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -146,7 +155,7 @@ class Sandbox:
         self.frames += 1
 
     def draw(self) -> None:
-        snap = Snapshot.from_arrays(self.sim.time, self.phase, self._state())
+        snap = self._snapshot()
         picture = self.renderer.render(snap)
         # GGUI images are indexed (x, y) with y up.
         self.image.from_numpy(np.ascontiguousarray(

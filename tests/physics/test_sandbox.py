@@ -120,3 +120,36 @@ def test_sandbox_drives_a_soil_scene_with_its_own_constants(tmp_path):
                            str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "driven" in proc.stdout
+
+
+COUPLED_DRIVE = """
+import numpy as np
+from taichi_sph.config import load_config
+from taichi_sph.render.sandbox import Sandbox
+
+cfg = load_config('configs/erodible_dam_break_lifted_gate.toml',
+                  ['numerics.dx=0.04', 'render.width=480'])
+box = Sandbox(cfg)
+assert box.phases == ['water', 'soil'] and box.knobs[-1].param == 'permeability'
+snap = box._snapshot()
+assert set(np.unique(snap.phase)) == {0, 1} and snap.walls is not None   # both, and the gate
+box.set_constant('permeability', 0.01)
+assert abs(box.sim.soil.params[None].permeability - 0.01) < 1e-9
+for _ in range(2):
+    box.frame(wall_dt=0.04); box.show()
+gate = box.sim.scene.wall_box == box.sim.scene.wall_box.max()
+rise = box._snapshot().walls[gate, 1] - snap.walls[gate, 1]
+assert box.sim.time > 0.0 and np.allclose(rise, 2.0 * box.sim.time, atol=1e-5), rise
+print('driven')
+"""
+
+
+def test_sandbox_drives_a_coupled_scene_with_its_gate(tmp_path):
+    """A scene of water and soil shows both phases and the gate where it has risen to, with
+    the soil's knobs and the permeability."""
+    script = tmp_path / "drive_coupled.py"
+    script.write_text(COUPLED_DRIVE)
+    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
+                           str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "driven" in proc.stdout
