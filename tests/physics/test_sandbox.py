@@ -52,14 +52,18 @@ def _xvfb():
     return path
 
 
-def test_sandbox_controls_and_screenshot_on_a_virtual_display(tmp_path):
-    shot = tmp_path / "sandbox.png"
-    script = tmp_path / "drive.py"
-    script.write_text(f"SHOT = {str(shot)!r}\n" + DRIVE)
+def _drive(script: Path, text: str) -> None:
+    """Run a script that drives a Sandbox on a virtual display; it must end with 'driven'."""
+    script.write_text(text)
     proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
                            str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "driven" in proc.stdout
+
+
+def test_sandbox_controls_and_screenshot_on_a_virtual_display(tmp_path):
+    shot = tmp_path / "sandbox.png"
+    _drive(tmp_path / "drive.py", f"SHOT = {str(shot)!r}\n" + DRIVE)
     from PIL import Image
     image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
     water = np.array([0.17, 0.43, 0.84]) * 255
@@ -114,12 +118,7 @@ print('driven')
 
 
 def test_sandbox_drives_a_soil_scene_with_its_own_constants(tmp_path):
-    script = tmp_path / "drive_soil.py"
-    script.write_text(SOIL_DRIVE)
-    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
-                           str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "driven" in proc.stdout
+    _drive(tmp_path / "drive_soil.py", SOIL_DRIVE)
 
 
 COUPLED_DRIVE = """
@@ -147,9 +146,4 @@ print('driven')
 def test_sandbox_drives_a_coupled_scene_with_its_gate(tmp_path):
     """A scene of water and soil shows both phases and the gate where it has risen to, with
     the soil's knobs and the permeability."""
-    script = tmp_path / "drive_coupled.py"
-    script.write_text(COUPLED_DRIVE)
-    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
-                           str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "driven" in proc.stdout
+    _drive(tmp_path / "drive_coupled.py", COUPLED_DRIVE)
