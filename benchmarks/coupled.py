@@ -15,6 +15,7 @@ m/s, for both numerics.interface_stress choices; the Darcy column
     python benchmarks/coupled.py               # all but H/Δx = 140 (about 15 min)
     python benchmarks/coupled.py --fine        # and 140
     python benchmarks/coupled.py --table-only  # rewrite RESULTS_coupled.md from the last results
+    python benchmarks/coupled.py --only "H/dx=70"   # rerun the rows whose name holds it
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import run_row  # noqa: E402
+from runs import merge_rows, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.validation import plots  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402
@@ -161,13 +162,23 @@ def main():
     ap.add_argument("--fine", action="store_true", help="add H/Δx = 140 (about an hour here)")
     ap.add_argument("--table-only", action="store_true",
                     help="rewrite RESULTS_coupled.md from results_coupled.json without running")
+    ap.add_argument("--only", metavar="TEXT", action="append",
+                    help="run only the cases whose name contains TEXT (repeatable; H/Δx = 140 "
+                         "included), replacing their rows in results_coupled.json")
     args = ap.parse_args()
     results = ROOT / "benchmarks" / "results_coupled.json"
     table = ROOT / "benchmarks" / "RESULTS_coupled.md"
-    command = "python benchmarks/coupled.py" + (" --fine" if args.fine else "")
-    rows = (json.loads(results.read_text()) if args.table_only
-            else [run_one(*c) for c in cases(args.fine)])
-    if not args.table_only:
+    fine = args.fine or (results.exists() and "H/dx=140" in results.read_text())
+    command = "python benchmarks/coupled.py" + (" --fine" if fine else "")
+    if args.table_only:
+        rows = json.loads(results.read_text())
+    elif args.only:
+        chosen = [c for c in cases(True) if any(text in c[0] for text in args.only)]
+        if not chosen:
+            ap.error(f"--only {args.only}: no case's name contains any of them")
+        rows = merge_rows(results, [run_one(*c) for c in chosen], [c[0] for c in cases(True)])
+    else:
+        rows = [run_one(*c) for c in cases(args.fine)]
         results.write_text(json.dumps(rows, indent=2, default=float))
     write_table(rows, table, command)
     dams = [r for r in rows if r["case"].startswith(LADDER) and "interfaces" in r["metrics"]]

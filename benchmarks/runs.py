@@ -40,3 +40,14 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
           flush=True)
     return cfg, row
+
+
+def merge_rows(results: Path, fresh: list[dict], order: list[str]) -> list[dict]:
+    """``--only``: the rows of ``results`` (a results JSON) with ``fresh`` in place of, or
+    beside, the rows of the same case, in the benchmark's ``order`` of cases; written back."""
+    old = {r["case"]: r for r in json.loads(results.read_text())} if results.exists() else {}
+    old.update({r["case"]: r for r in fresh})
+    rows = sorted(old.values(), key=lambda r: order.index(r["case"])
+                  if r["case"] in order else len(order))
+    results.write_text(json.dumps(rows, indent=2, default=float))
+    return rows

@@ -44,7 +44,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, run_row  # noqa: E402
+from runs import OUT, merge_rows, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
 from taichi_sph.validation.reference import load_series  # noqa: E402
@@ -419,13 +419,8 @@ def main():
         chosen = [c for c in cases(args.quick) if args.only in c[0]]
         if not chosen:
             ap.error(f"--only {args.only!r}: no case's name contains it")
-        fresh = {c[0]: run_one(*c) for c in chosen}
-        old = {r["case"]: r for r in json.loads(results.read_text())} if results.exists() else {}
-        old.update(fresh)
-        order = [c[0] for c in cases(args.quick)]     # the table keeps the benchmark's order
-        rows = sorted(old.values(), key=lambda r: order.index(r["case"])
-                      if r["case"] in order else len(order))
-        results.write_text(json.dumps(rows, indent=2, default=float))
+        rows = merge_rows(results, [run_one(*c) for c in chosen],
+                          [c[0] for c in cases(args.quick)])   # the benchmark's order kept
     else:
         rows = [run_one(*c) for c in cases(args.quick)]
         results.write_text(json.dumps(rows, indent=2, default=float))
