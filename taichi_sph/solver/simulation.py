@@ -8,7 +8,13 @@ passes see ρ and v predicted at the whole step):
 3. ``water_rates``       dρ/dt and dv/dt in one fused neighbour loop (E2–E8, E12–E13);
 4. ``water_leapfrog``    dt from E33 and the force/viscous limits, kick, drift (plus the
                          particle shift, if on), checks;
-5. ``water_sort``        re-sort the water by cell for the next step.
+5. ``lift_walls``        a lifted gate's ghosts to where it stands at t_{n+1}, re-sorted
+                         (scenes with a ``walls[].lift_speed`` only);
+6. ``water_sort``        re-sort the water by cell for the next step.
+
+With soil, ``SoilPhase`` (solver/soil.py) adds its passes between 3 and 4 and after 4; a
+rigid porous skeleton (``materials.soil.skeleton``) adds none, its drag on the water being
+part of ``water_rates``.
 
 Only the passes of the plan are ever called, so only they compile. The constants a
 course would tweak live in a parameter struct read at run time; the choices that
