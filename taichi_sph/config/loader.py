@@ -218,6 +218,28 @@ def tank_wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
     return boxes
 
 
+def inflow_layers(cfg: SceneConfig, inflow) -> int:
+    """Lattice layers of an inflow's buffer: as configured, or enough to fill the support."""
+    return inflow.layers or math.ceil(2.0 * cfg.numerics.h_over_dx - 1e-9)
+
+
+def inflow_frame(inflow) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The jet's unit direction and the unit vector across it (the direction turned by 90°)."""
+    a = math.radians(inflow.angle)
+    return (math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a))
+
+
+def inflow_buffer_corners(cfg: SceneConfig, inflow) -> list[tuple[float, float]]:
+    """The four corners of an inflow's buffer: the exit's ends and those one buffer length
+    (layers · Δx) back along the jet."""
+    (dx_, dy_), (px, py) = inflow_frame(inflow)
+    back = inflow_layers(cfg, inflow) * cfg.numerics.dx
+    half = 0.5 * inflow.width
+    x0, y0 = inflow.position
+    return [(x0 + s * half * px - b * dx_, y0 + s * half * py - b * dy_)
+            for s in (-1, 1) for b in (0.0, back)]
+
+
 def wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
     """Every solid box the scene fills with ghosts: the tank's, then the [[walls]]."""
     return tank_wall_boxes(cfg) + [(f"walls.{w.name}", w.min, w.max) for w in cfg.walls]
@@ -318,7 +340,29 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     # Ghost layers may reach past the domain (their depth follows Δx): the neighbour grid
     # covers them anyway, and the domain only bounds where water may go.
 
-    _require(len(cfg.bodies) > 0, "bodies", [], "at least one [[bodies]] table", source)
+    _require(len(cfg.bodies) > 0 or len(cfg.inflows) > 0, "bodies", [],
+             "at least one [[bodies]] or [[inflows]] table", source)
+    _require(r.max_particles >= 0, "run.max_particles", r.max_particles,
+             "an integer ≥ 0 (0: room for everything the inflows inject)", source)
+    _unique([f.name for f in cfg.inflows], "inflows", source)
+    for i, f in enumerate(cfg.inflows):
+        key = f"inflows[{i}]"
+        _require(cfg.materials.water is not None, f"{key}", f.name,
+                 "a [materials.water] table: an inflow injects water", source)
+        _require(math.isfinite(f.speed) and f.speed > 0, f"{key}.speed", f.speed,
+                 "a jet speed > 0 in m/s", source)
+        _require(f.width >= n.dx * (1 - 1e-9), f"{key}.width", f.width,
+                 f"a width of at least one spacing, numerics.dx = {n.dx} m", source)
+        _require(math.isfinite(f.angle), f"{key}.angle", f.angle, "an angle in degrees", source)
+        _require(f.layers >= 0, f"{key}.layers", f.layers,
+                 "an integer ≥ 0 (0: enough to fill the kernel support)", source)
+        _require(_inside(f.position, f.position, dom.min, dom.max), f"{key}.position",
+                 f.position, "the exit's centre inside the domain", source)
+        corners = inflow_buffer_corners(cfg, f)
+        _require(all(_inside(c, c, dom.min, dom.max) for c in corners), f"{key}.position",
+                 f.position, "a nozzle whose buffer (width × layers·Δx behind the exit, "
+                 f"corners {[[round(v, 6) for v in c] for c in corners]}) lies inside the domain",
+                 source)
     _unique([b.name for b in cfg.bodies], "bodies", source)
     porous = cfg.materials.soil is not None and cfg.materials.soil.skeleton == "rigid_porous"
     _unique([wc.name for wc in cfg.walls], "walls", source)

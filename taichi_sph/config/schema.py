@@ -76,6 +76,10 @@ class RunConfig:
     precision: Precision = doc("floating point precision of the fields: f32 or f64", "f32")
     max_steps: int = doc("stop after this many steps even before end_time; 0 = no limit", 0)
     cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores", 0)
+    max_particles: int = doc(
+        "water particle slots, allocated once (inflows add particles, outflow frees slots for "
+        "them): 0 = enough for every particle the inflows inject over the run, none reused; "
+        "a run that needs more stops with a clear error", 0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -250,6 +254,8 @@ class DomainConfig:
     min: Vec2 = doc("lower-left corner of the simulated region, m; a particle leaving it stops the run",
                     required=True)
     max: Vec2 = doc("upper-right corner of the simulated region, m", required=True)
+    outflow: bool = doc("water that leaves the domain is removed and its slot reused, instead "
+                        "of stopping the run (soil leaving it still stops the run)", False)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -271,6 +277,20 @@ class WallConfig:
                             "wall; a gate removed at t = 0 is simply left out)", 0.0)
     lift_height: float = doc("how far a lifted box rises before it stops, m (0: until its "
                              "bottom reaches the domain's top)", 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class InflowConfig:
+    name: str = doc("name of the inflow", required=True)
+    position: Vec2 = doc("centre of the nozzle's exit, m", required=True)
+    width: float = doc("width of the jet at the exit, m (a whole number of spacings)",
+                       required=True)
+    angle: float = doc("direction of the jet, degrees anticlockwise from +x (-90: straight "
+                       "down)", required=True)
+    speed: float = doc("speed of the water at the exit, m/s (it enters E9 as u_max)",
+                       required=True)
+    layers: int = doc("lattice layers of the buffer behind the exit, moving at the jet's speed "
+                      "(0: enough to fill the kernel support, ceil(2h/Δx))", 0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -476,7 +496,11 @@ class SceneConfig:
     domain: DomainConfig = doc("the simulated region", required=True)
     tank: TankConfig | None = doc("an open rectangular tank of ghost walls", None)
     walls: tuple[WallConfig, ...] = doc("extra solid boxes of ghost particles", factory=tuple)
-    bodies: tuple[BodyConfig, ...] = doc("particle bodies", required=True)
+    bodies: tuple[BodyConfig, ...] = doc("particle bodies", factory=tuple)
+    inflows: tuple[InflowConfig, ...] = doc(
+        "nozzles that inject water: a buffer of lattice layers behind each exit moves at the "
+        "jet's speed, and each of its particles that crosses the exit joins the water while a "
+        "new one takes its place one buffer length back", factory=tuple)
     probes: tuple[ProbeConfig, ...] = doc("point probes", factory=tuple)
     validation: ValidationConfig = doc("comparison with reference data",
                                        factory=lambda: ValidationConfig())

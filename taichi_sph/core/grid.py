@@ -45,39 +45,52 @@ class CellList:
     """Cell ranges of one particle set: particles of cell c are slots
     ``start[c] .. start[c+1]-1`` once the set is reordered."""
 
-    def __init__(self, grid: Grid, capacity: int, deterministic: bool):
+    def __init__(self, grid: Grid, capacity: int, deterministic: bool, with_dead: bool = False):
         self.grid = grid
         self.deterministic = deterministic
-        self.count = ti.field(ti.i32, shape=grid.num_cells)
-        self.start = ti.field(ti.i32, shape=grid.num_cells + 1)
+        # with_dead: particles marked dead (kind < 0) go to a bucket past the last cell, so
+        # that the sort puts them after every live one (start[num_cells] live in all)
+        self.with_dead = with_dead
+        self.buckets = grid.num_cells + (1 if with_dead else 0)
+        self.count = ti.field(ti.i32, shape=self.buckets)
+        self.start = ti.field(ti.i32, shape=self.buckets + 1)
         self.cell = ti.field(ti.i32, shape=max(capacity, 1))
         self.rank = ti.field(ti.i32, shape=max(capacity, 1))
 
     @ti.func
-    def build(self, x: ti.template(), n):
+    def bucket(self, x, kind):
+        """The cell of a particle at x, or with_dead and kind < 0 (removed) the dead bucket."""
+        cx, cy = self.grid.cell_coords(x)
+        c = cy * self.grid.nx + cx
+        if ti.static(self.with_dead):
+            if kind < 0:
+                c = self.grid.num_cells
+        return c
+
+    @ti.func
+    def build(self, x: ti.template(), n, kind: ti.template()):
         """Counting sort by cell (inside the caller's kernel): fills ``start``, and each
         particle's cell and rank, from which ``slot(i)`` gives where it moves to. Counting and the scan run serially:
         they are cheap, and a parallel loop costs a thread-pool round trip (~0.1 ms on
-        our 2-core machine) that would exceed their work."""
+        our 2-core machine) that would exceed their work. ``kind`` (read with_dead only:
+        < 0 removed) is any per-particle field otherwise."""
         ti.loop_config(serialize=True)
-        for c in range(self.grid.num_cells):
+        for c in range(self.buckets):
             self.count[c] = 0
         if ti.static(self.deterministic):
             ti.loop_config(serialize=True)
             for i in range(n):
-                cx, cy = self.grid.cell_coords(x[i])
-                c = cy * self.grid.nx + cx
+                c = self.bucket(x[i], kind[i])
                 self.cell[i] = c
                 self.rank[i] = self.count[c]
                 self.count[c] += 1
         else:
             for i in range(n):
-                cx, cy = self.grid.cell_coords(x[i])
-                c = cy * self.grid.nx + cx
+                c = self.bucket(x[i], kind[i])
                 self.cell[i] = c
                 self.rank[i] = ti.atomic_add(self.count[c], 1)
         ti.loop_config(serialize=True)
-        for c in range(self.grid.num_cells + 1):
+        for c in range(self.buckets + 1):
             if c == 0:
                 self.start[0] = 0
             else:

@@ -13,15 +13,30 @@ class ParticleSet:
     ``state`` fields travel with the particles when they are re-sorted by cell;
     the others are recomputed each step and need not. ``id`` holds each particle's
     row in the scene's initial arrays, so outputs can be put back in that order.
+
+    A *dynamic* set (``count`` particles to start with in ``capacity`` slots: inflows add
+    particles, outflow removes them) has a ``kind`` per particle (scene.build.FLUID, BUFFER, or DEAD once removed),
+    ``total`` slots in use (live, removed this step and added this step) and the next id to
+    give; each sort moves the removed ones past the live ones and ``n`` becomes the live
+    count, so their slots are reused and no dead particle stays in a neighbour loop. Ids
+    of added particles count on from the initial ones.
     """
 
-    def __init__(self, name: str, capacity: int, grid: Grid, deterministic: bool):
+    DEAD = -1
+
+    def __init__(self, name: str, capacity: int, grid: Grid, deterministic: bool,
+                 count: int | None = None):
         self.name = name
         self.capacity = max(int(capacity), 1)
-        self.n = int(capacity)
-        self.cells = CellList(grid, self.capacity, deterministic)
+        self.n = int(capacity if count is None else count)
+        self.dynamic = count is not None
+        self.cells = CellList(grid, self.capacity, deterministic, with_dead=self.dynamic)
         self._state: list[tuple] = []
         self.id = self.add("id", ti.i32, state=True)
+        if self.dynamic:
+            self.kind = self.add("kind", ti.i32, state=True)
+            self.total = ti.field(ti.i32, shape=())
+            self.next_id = ti.field(ti.i32, shape=())
 
     def add(self, name: str, dtype, shape=(), state: bool = False):
         """Allocate a field of ``shape`` per particle (() scalar, (2,) vector, (2, 2) matrix)."""
@@ -47,15 +62,28 @@ class ParticleSet:
             buf[: values.shape[0]] = values
             f.from_numpy(buf.astype(_numpy_dtype(f)))
         self.id.from_numpy(np.arange(self.capacity, dtype=np.int32))
+        if self.dynamic:
+            self.total[None] = self.n
+            self.next_id[None] = self.n
 
     def sort(self) -> None:
-        """Rebuild the cell list and move every state field to its cell-ordered slot."""
-        if self.n > 0:
+        """Rebuild the cell list and move every state field to its cell-ordered slot (a
+        dynamic set: every slot in use, the removed ones last, then ``n`` = the live)."""
+        if self.dynamic:
+            total = int(self.total[None])
+            if total > 0:
+                self._sort(total)
+            self.n = int(self.cells.start[self.cells.grid.num_cells]) if total > 0 else 0
+            self.total[None] = self.n
+        elif self.n > 0:
             self._sort(self.n)
 
     @ti.kernel
     def _sort(self, n: ti.i32):
-        self.cells.build(self.x, n)
+        if ti.static(self.dynamic):
+            self.cells.build(self.x, n, self.kind)
+        else:
+            self.cells.build(self.x, n, self.id)
         for i in range(n):
             d = self.cells.slot(i)
             for k in ti.static(range(len(self._state))):
@@ -65,9 +93,16 @@ class ParticleSet:
                 self._state[k][0][i] = self._state[k][1][i]
 
     def gather(self, *names: str) -> dict[str, np.ndarray]:
-        """Fields as numpy arrays in the scene's initial particle order (by ``id``)."""
+        """Fields as numpy arrays in the scene's initial particle order (by ``id``; a
+        dynamic set's live particles by increasing id, ``id`` among the names to tell
+        which is which)."""
         ids = self.id.to_numpy()[: self.n]
         out = {}
+        if self.dynamic:
+            order = np.argsort(ids, kind="stable")
+            for name in names:
+                out[name] = getattr(self, name).to_numpy()[: self.n][order]
+            return out
         for name in names:
             values = getattr(self, name).to_numpy()[: self.n]
             ordered = np.empty_like(values)

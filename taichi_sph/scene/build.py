@@ -14,7 +14,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..config.loader import face_into_wall, wall_boxes
+from ..config.loader import (ConfigError, face_into_wall, inflow_frame, inflow_layers,
+                             wall_boxes)
 from ..config.schema import SceneConfig
 from . import derived
 from .lattice import fill_box
@@ -28,7 +29,7 @@ class ParticleArrays:
     v: np.ndarray                  # (N, 2) velocities, m/s
     rho: np.ndarray                # (N,) density, kg/m³
     mass: np.ndarray               # (N,) mass, kg (per unit depth)
-    body: np.ndarray               # (N,) index into cfg.bodies
+    body: np.ndarray               # (N,) index into cfg.bodies (-1 - k: inflow k's buffer)
 
     @property
     def count(self) -> int:
@@ -40,6 +41,26 @@ class SoilArrays(ParticleArrays):
     """The soil's initial state: a water-like set plus its stress (tension positive)."""
     sigma: np.ndarray = None       # (N, 2, 2) in-plane stress, Pa
     sigma_zz: np.ndarray = None    # (N,) out-of-plane normal stress, Pa
+
+
+FLUID, BUFFER = 0, 1      # a water particle's kind: free, or BUFFER + k in inflow k's buffer
+
+
+@dataclass(frozen=True)
+class Inflow:
+    """An inflow as the solver needs it: where its exit is, which way and how fast the jet
+    goes, and how far back (the buffer's length) a particle that leaves the buffer is
+    replaced."""
+    exit: tuple[float, float]
+    direction: tuple[float, float]
+    speed: float
+    length: float
+    particles: int                 # in its buffer
+    per_layer: int                 # across the jet
+
+    def injected_by(self, t: float, dx: float) -> int:
+        """At most how many particles it has added by time t (a layer per Δx/U)."""
+        return self.per_layer * (int(self.speed * t / dx) + 1)
 
 
 @dataclass
@@ -58,6 +79,9 @@ class Scene:
     wall_box: np.ndarray | None = None
     water_sound_speed: derived.SoundSpeed | None = None
     soil_constants: derived.SoilConstants | None = None
+    inflows: list[Inflow] = field(default_factory=list)
+    water_kind: np.ndarray | None = None    # (N,) FLUID or BUFFER + inflow, in water order
+    water_capacity: int = 0                 # the water's slots (run.max_particles)
 
     @cached_property
     def _wall_images(self) -> tuple[np.ndarray, np.ndarray]:
@@ -123,6 +147,30 @@ def _water_block(cfg: SceneConfig, index: int, c0: float) -> ParticleArrays:
     return ParticleArrays(x=x, v=v, rho=rho, mass=rho * area, body=np.full(n, index, np.int32))
 
 
+def _buffer(cfg: SceneConfig, index: int, c0: float) -> tuple[ParticleArrays, Inflow]:
+    """Inflow ``index``'s buffer: a lattice of round(width/Δx) particles across and its
+    layers along the jet, behind the exit, moving at the jet's speed, at ρ_0 (no pressure:
+    a free jet), each of the volume of its lattice cell."""
+    f = cfg.inflows[index]
+    dx = cfg.numerics.dx
+    (ux, uy), (px, py) = inflow_frame(f)
+    across = max(1, int(round(f.width / dx)))
+    spacing = f.width / across
+    layers = inflow_layers(cfg, f)
+    s = (np.arange(across) + 0.5 - 0.5 * across) * spacing
+    b = (np.arange(layers) + 0.5) * dx
+    ss, bb = np.meshgrid(s, b)
+    x = np.column_stack([f.position[0] + ss.ravel() * px - bb.ravel() * ux,
+                         f.position[1] + ss.ravel() * py - bb.ravel() * uy])
+    n = x.shape[0]
+    rho0 = cfg.materials.water.density
+    arrays = ParticleArrays(x=x, v=np.tile([f.speed * ux, f.speed * uy], (n, 1)),
+                            rho=np.full(n, rho0), mass=np.full(n, rho0 * spacing * dx),
+                            body=np.full(n, -1 - index, np.int32))
+    return arrays, Inflow(exit=tuple(f.position), direction=(ux, uy), speed=f.speed,
+                          length=layers * dx, particles=n, per_layer=across)
+
+
 def water_overburden(cfg: SceneConfig, body) -> np.ndarray:
     """The pressure of the water standing on a soil body at rest, per column of its x: the
     weight ρ_w g (height) of every water body whose bottom lies on the soil's top, over the
@@ -180,8 +228,16 @@ def _concat_soil(parts: list[SoilArrays]) -> SoilArrays | None:
 def build_scene(cfg: SceneConfig) -> Scene:
     """Particles of every body and ghost wall of the config (already checked)."""
     c0 = derived.water_sound_speed(cfg) if cfg.materials.water is not None else None
-    water = _concat([_water_block(cfg, i, c0.value)
-                     for i, b in enumerate(cfg.bodies) if b.phase == "water"])
+    blocks = [_water_block(cfg, i, c0.value) for i, b in enumerate(cfg.bodies)
+              if b.phase == "water"]
+    buffers = [_buffer(cfg, i, c0.value) for i in range(len(cfg.inflows))]
+    water = _concat(blocks + [a for a, _ in buffers])
+    inflows = [f for _, f in buffers]
+    water_kind = (np.concatenate([np.full(b.count, FLUID, np.int8) for b in blocks]
+                                 + [np.full(a.count, BUFFER + k, np.int8)
+                                    for k, (a, _) in enumerate(buffers)])
+                  if water is not None else None)
+    capacity = water_capacity(cfg, water.count if water is not None else 0, inflows)
     soil_k = derived.soil_constants(cfg) if cfg.materials.soil is not None else None
     soil = _concat_soil([_soil_block(cfg, i, soil_k.k0)
                          for i, b in enumerate(cfg.bodies) if b.phase == "soil"])
@@ -199,7 +255,20 @@ def build_scene(cfg: SceneConfig) -> Scene:
                  wall_x=wall_x, wall_volume=wall_volume, solid_boxes=boxes,
                  wall_lifts=wall_lifts(cfg),
                  wall_box=np.concatenate(wall_box) if wall_box else np.zeros(0, np.int32),
-                 water_sound_speed=c0, soil_constants=soil_k)
+                 water_sound_speed=c0, soil_constants=soil_k, inflows=inflows,
+                 water_kind=water_kind, water_capacity=capacity)
+
+
+def water_capacity(cfg: SceneConfig, initial: int, inflows: list[Inflow]) -> int:
+    """The water's slots: run.max_particles, or (0) the initial water and buffers plus all
+    the inflows inject by run.end_time. Refuses a max_particles below the initial count."""
+    wanted = cfg.run.max_particles
+    if wanted == 0:
+        return initial + sum(f.injected_by(cfg.run.end_time, cfg.numerics.dx) for f in inflows)
+    if wanted < initial:
+        raise ConfigError("run.max_particles", wanted, f"at least the {initial} water particles "
+                          "the scene starts with (bodies and inflow buffers)")
+    return wanted
 
 
 def wall_lifts(cfg: SceneConfig) -> list[tuple[float, float]]:

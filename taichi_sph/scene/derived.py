@@ -37,13 +37,14 @@ class SoundSpeed:
 
 def water_sound_speed(cfg: SceneConfig) -> SoundSpeed:
     """c_f0 ≥ 10·max(sqrt(p_max/ρ_0), u_max) (E9), p_max = ρ_0 g H; u_max is
-    ``max_speed`` if set, else the larger of the free-fall speed sqrt(2 g H) and the
-    fastest initial water body (a jet, a moving slab)."""
+    ``max_speed`` if set, else the largest of the free-fall speed sqrt(2 g H), the fastest
+    initial water body (a moving slab) and the fastest inflow (a jet: 10 m/s gives c_f0 of
+    at least 100 m/s)."""
     water = cfg.materials.water
     g = gravity_magnitude(cfg)
     height = tallest_water(cfg)
-    start = max((math.hypot(*b.velocity) for b in cfg.bodies if b.phase == "water"),
-                default=0.0)
+    start = max([math.hypot(*b.velocity) for b in cfg.bodies if b.phase == "water"]
+                + [f.speed for f in cfg.inflows], default=0.0)
     u_max = (water.max_speed if water.max_speed > 0
              else max(math.sqrt(2.0 * g * height), start))
     minimum = 10.0 * max(math.sqrt(g * height), u_max)

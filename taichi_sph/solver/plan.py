@@ -28,6 +28,8 @@ class Plan:
     coupled: bool            # water and soil in one scene: shared momentum and seepage
     rigid_skeleton: bool     # the soil a fixed porous skeleton: seepage only, soil never moves
     lifted_walls: bool       # a [[walls]] box rises (a gate): ghosts move, walls re-sorted
+    has_inflow: bool         # [[inflows]]: buffers that move and emit water
+    has_outflow: bool        # domain.outflow: water leaving the domain is removed
     has_walls: bool
     has_probes: bool
     density_diffusion: str
@@ -49,6 +51,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     has_soil = counts.get("soil", 0) > 0
     has_walls = counts.get("walls", 0) > 0
     has_probes = len(cfg.probes) > 0
+    has_inflow = len(cfg.inflows) > 0
+    has_outflow = cfg.domain.outflow and has_water
     c0 = derived.water_sound_speed(cfg) if has_water else None
     soil = derived.soil_constants(cfg) if has_soil else None
     fastest = max(c0.value if c0 else 0.0, soil.p_wave_speed if soil else 0.0)
@@ -72,7 +76,9 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
 
     passes: list[Pass] = []
     if has_water:
-        passes.append(Pass("water_sort", "cell-linked list: counting sort of the water by cell"))
+        passes.append(Pass("water_sort", "cell-linked list: counting sort of the water by cell"
+                           + (", removed particles last and their slots freed"
+                              if has_inflow or has_outflow else "")))
     if has_water and has_walls:
         passes.append(Pass("walls_from_water",
                            "ghost pressure and density by Shepard interpolation (E30–E31) "
@@ -115,7 +121,13 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                      if coupled and not rigid_skeleton else "), ")
         if n.particle_shifting == "sun2017":
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
+        if has_inflow:
+            leapfrog += ("the inflows' buffers moved at the jet's speed, each particle that "
+                         "crosses its exit freed and replaced one buffer length back, ")
+        if has_outflow:
+            leapfrog += "water that left the domain removed, "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
+
     if lifted_walls:
         passes.append(Pass("lift_walls", "a gate: the lifted boxes' ghosts (and their mirror "
                            "points) rise by their speed times dt, the ghosts re-sorted by cell; "
@@ -158,7 +170,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                            "across its face), or the wall's force on the water per length of "
                            "a face (wall_force)"))
     return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled,
-                rigid_skeleton=rigid_skeleton, lifted_walls=lifted_walls, has_walls=has_walls,
+                rigid_skeleton=rigid_skeleton, lifted_walls=lifted_walls, has_inflow=has_inflow,
+                has_outflow=has_outflow, has_walls=has_walls,
                 has_probes=has_probes, density_diffusion=n.density_diffusion,
                 laminar_viscosity=viscosity, sound_speed=c0, soil=soil,
                 stress_diffusion=stress_diffusion, limits=limits, passes=tuple(passes))

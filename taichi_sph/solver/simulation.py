@@ -29,7 +29,7 @@ from ..core.grid import Grid
 from ..core.kernels import GRADIENT_PEAK, KERNELS, SUPPORT
 from ..core.particles import ParticleSet
 from ..physics import boundary, coupling, fluid, renormalisation, shifting
-from ..scene.build import Scene, wall_face
+from ..scene.build import BUFFER, FLUID, Scene, wall_face
 from .plan import Plan
 from .soil import SoilPhase
 
@@ -39,7 +39,9 @@ FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
             2: "a particle faster than the sound speed (c_f0 for water, the P-wave speed "
                "for soil)",
             3: "a particle outside the domain",
-            4: "a particle through a wall (past its first ghost layer)"}
+            4: "a particle through a wall (past its first ghost layer)",
+            5: "no free particle slot for an inflow's next particle: raise run.max_particles "
+               "(or let water leave through domain.outflow)"}
 _NO_FAILURE = 2**31 - 1
 PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + code
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
@@ -97,6 +99,8 @@ class Simulation:
         self.hold_tension = cfg.numerics.wall_tension == "hold_off_face"
         self.hold_distance = HOLD_OFF_FACE * cfg.numerics.dx
         self.lifted_walls = plan.lifted_walls        # a gate rises: its ghosts move
+        self.has_inflow, self.has_outflow = plan.has_inflow, plan.has_outflow
+        self.dynamic_water = plan.has_inflow or plan.has_outflow   # slots freed and reused
         self.gate_moved = False                      # since the ghosts were uploaded
         # the wall's own normal: for the geometric normal, the held tension, a moving gate
         self.ghost_normals = self.geometric_normal or self.hold_tension or self.lifted_walls
@@ -160,7 +164,21 @@ class Simulation:
         self.reset()
 
     def _add_water_fields(self, scene, real, deterministic) -> None:
-        self.water = ParticleSet("water", scene.water.count, self.grid, deterministic)
+        if self.dynamic_water:             # inflows add water, the outflow frees its slots
+            self.water = ParticleSet("water", scene.water_capacity, self.grid, deterministic,
+                                     count=scene.water.count)
+            self.injected = ti.field(ti.i32, shape=())    # freed from a buffer, in all
+            self.removed = ti.field(ti.i32, shape=())     # left through the outflow
+            k = max(len(scene.inflows), 1)
+            self.inflow_exit = ti.Vector.field(2, real, shape=k)
+            self.inflow_velocity = ti.Vector.field(2, real, shape=k)
+            self.inflow_back = ti.Vector.field(2, real, shape=k)   # one buffer length back
+            for i, f in enumerate(scene.inflows):
+                self.inflow_exit[i] = f.exit
+                self.inflow_velocity[i] = (f.speed * f.direction[0], f.speed * f.direction[1])
+                self.inflow_back[i] = (-f.length * f.direction[0], -f.length * f.direction[1])
+        else:
+            self.water = ParticleSet("water", scene.water.count, self.grid, deterministic)
         wp = self.water
         wp.add("x", real, (2,), state=True)          # x^n
         wp.add("v", real, (2,), state=True)          # v^n, predicted (what the passes see)
@@ -267,7 +285,12 @@ class Simulation:
         self.gate_moved = False
         if self.water is not None:
             w = self.scene.water
-            self.water.upload(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
+            arrays = dict(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
+            if self.dynamic_water:
+                arrays["kind"] = self.scene.water_kind.astype(np.int32)
+                self.injected[None] = 0
+                self.removed[None] = 0
+            self.water.upload(**arrays)
             self.water.sort()
             if self.walls is not None:           # ghost values at t = 0, for the outputs
                 self.walls_from_water(self.walls.n)
@@ -321,9 +344,11 @@ class Simulation:
         rest, code = divmod(key, 8)
         particle, phase = divmod(rest, 2)
         particles = self.water if phase == 0 else self.soil.particles
-        state = particles.gather("x", "v")
+        used = int(particles.total[None]) if particles.dynamic else particles.n
+        ids, x, v = (f.to_numpy()[:used] for f in (particles.id, particles.x, particles.v))
+        row = int(np.flatnonzero(ids == particle)[0])
         raise InstabilityError(self.steps, self.time, particle, FAILURES[code],
-                               state["x"][particle], state["v"][particle], PHASE_NAMES[phase])
+                               x[row], v[row], PHASE_NAMES[phase])
 
     @ti.func
     def failure_key(self, particle_id, phase, code):
@@ -788,21 +813,64 @@ class Simulation:
         shift_scale = self.shift_a * ti.sqrt(self.max_speed2[None]) * dt
         max_shift = shifting.MAX_SHIFT * self.dx
         for i in range(n):
-            a, drho = self.water.dv[i], self.water.drho[i]
-            v_half = self.water.v_half[i] + kick * a
-            rho_half = self.water.rho_half[i] + kick * drho
-            x = self.water.x[i] + dt * v_half
-            if ti.static(self.shifting):
-                x += shifting.limited_shift(self.water.shift[i], shift_scale, max_shift)
-            v = v_half + 0.5 * dt * a
-            self.water.x[i] = x
-            self.water.v_half[i] = v_half
-            self.water.rho_half[i] = rho_half
-            self.water.v[i] = v
-            self.water.rho[i] = rho_half + 0.5 * dt * drho
-            code = self._failure_code(x, v, self.water.rho[i], prm.c0, True)
-            if code != 0:
-                ti.atomic_min(self.failure[None], self.failure_key(self.water.id[i], 0, code))
+            buffered = False
+            if ti.static(self.has_inflow):
+                k = self.water.kind[i] - BUFFER
+                if k >= 0:
+                    buffered = True
+                    self._advance_buffer(i, k, dt)
+            if not buffered:
+                a, drho = self.water.dv[i], self.water.drho[i]
+                v_half = self.water.v_half[i] + kick * a
+                rho_half = self.water.rho_half[i] + kick * drho
+                x = self.water.x[i] + dt * v_half
+                if ti.static(self.shifting):
+                    x += shifting.limited_shift(self.water.shift[i], shift_scale, max_shift)
+                v = v_half + 0.5 * dt * a
+                self.water.x[i] = x
+                self.water.v_half[i] = v_half
+                self.water.rho_half[i] = rho_half
+                self.water.v[i] = v
+                self.water.rho[i] = rho_half + 0.5 * dt * drho
+                code = self._failure_code(x, v, self.water.rho[i], prm.c0, True)
+                if ti.static(self.has_outflow):
+                    if code == 3:                # left the domain: removed, its slot freed
+                        self.water.kind[i] = ParticleSet.DEAD
+                        ti.atomic_add(self.removed[None], 1)
+                        code = 0
+                if code != 0:
+                    ti.atomic_min(self.failure[None],
+                                  self.failure_key(self.water.id[i], 0, code))
+
+    @ti.func
+    def _advance_buffer(self, i, k, dt):
+        """A particle of inflow k's buffer: it moves at the jet's velocity u, at ρ_0 (a free
+        jet: no pressure). Once past the exit it is water, free from the next step on, and a
+        new buffer particle takes a free slot one buffer length behind it, so the lattice
+        keeps coming: a layer of the jet enters every Δx/|u|. With no slot left the run
+        stops (FAILURES[5])."""
+        u, rho0 = self.inflow_velocity[k], self.params[None].rho0
+        x = self.water.x[i] + dt * u
+        self.water.x[i] = x
+        self.water.v[i] = u
+        self.water.v_half[i] = u
+        self.water.rho[i] = rho0
+        self.water.rho_half[i] = rho0
+        if (x - self.inflow_exit[k]).dot(u) >= 0.0:
+            self.water.kind[i] = FLUID
+            ti.atomic_add(self.injected[None], 1)
+            slot = ti.atomic_add(self.water.total[None], 1)
+            if slot < self.water.capacity:
+                self.water.x[slot] = x + self.inflow_back[k]
+                self.water.v[slot] = u
+                self.water.v_half[slot] = u
+                self.water.rho[slot] = rho0
+                self.water.rho_half[slot] = rho0
+                self.water.mass[slot] = self.water.mass[i]
+                self.water.kind[slot] = BUFFER + k
+                self.water.id[slot] = ti.atomic_add(self.water.next_id[None], 1)
+            else:
+                ti.atomic_min(self.failure[None], self.failure_key(self.water.id[i], 0, 5))
 
     @ti.kernel
     def _sample_probes(self, n_probes: ti.i32, row: ti.i32):
@@ -905,9 +973,12 @@ class Simulation:
         return self.soil.state(self.scene.soil.x)
 
     def water_state(self) -> dict[str, np.ndarray]:
-        """Water fields in the scene's particle order, float64, with the pressure (E8)."""
-        s = self.water.gather("x", "v", "rho", "mass")
-        s = {k: v.astype(np.float64) for k, v in s.items()}
+        """Water fields in the scene's particle order, float64, with the pressure (E8);
+        with inflows or outflow, the live particles by id, with their ``kind``
+        (scene.build.FLUID or BUFFER + inflow)."""
+        names = ("x", "v", "rho", "mass") + (("kind",) if self.dynamic_water else ())
+        s = self.water.gather(*names)
+        s = {k: v.astype(np.int32 if k == "kind" else np.float64) for k, v in s.items()}
         prm = self.params[None]
         s["p"] = prm.c0 ** 2 * (s["rho"] - prm.rho0)
         return s
