@@ -532,7 +532,15 @@ def _check_validation(cfg: SceneConfig, source) -> None:
                  source)
         _require(v.darcy.margin >= 0, "validation.darcy.margin", v.darcy.margin,
                  "a distance ≥ 0 in m (0: two h)", source)
-    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy"):
+    if v.scour is not None:
+        _require("soil" in phases, "validation.scour", "(table)", "a scene with soil bodies",
+                 source)
+        _require(v.scour.axis_x != 0.0 or len(cfg.inflows) > 0, "validation.scour.axis_x",
+                 v.scour.axis_x, "the x of the jet's axis at the bed: the scene has no inflow "
+                 "to take it from", source)
+        _require(0 < v.scour.stress_fraction < 1, "validation.scour.stress_fraction",
+                 v.scour.stress_fraction, "a fraction in (0, 1)", source)
+    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy", "scour"):
         if getattr(v, name) is not None:
             _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,
                      f"an interval > 0: validation.{name} reads the run's frames", source)

@@ -412,6 +412,18 @@ class InterfaceReference:
 
 
 @dataclass(frozen=True, kw_only=True)
+class ScourOutput:
+    bed_top: float = doc("initial level of the bed's top, m (0: the top of the soil bodies)",
+                         0.0)
+    axis_x: float = doc("x where the jet's axis meets the initial bed level, m, the pit's "
+                        "left and right are measured from (0: from the first inflow's exit "
+                        "and direction)", 0.0)
+    stress_fraction: float = doc("the stress wave's front is the deepest soil whose vertical "
+                                 "stress departs from geostatic by more than this fraction of "
+                                 "it", 0.1)
+
+
+@dataclass(frozen=True, kw_only=True)
 class InterfaceOutput:
     times: tuple[float, ...] = doc("simulated times at which the interfaces are read off the "
                                    "nearest frame, s", required=True)
@@ -445,6 +457,10 @@ class ValidationConfig:
         "water's front over the bed and the eroded depth near the gate", None)
     soil_collapse: SoilCollapseReference | None = doc(
         "final surface, run-out toe and failure line compared with Bui et al. 2008", None)
+    scour: ScourOutput | None = doc(
+        "a jet's pit in the bed at every frame, written to scour.csv: its depth (left and "
+        "right of the axis), its width at the initial bed level, the soil displaced and "
+        "heaped, and the depth of the stress wave's front", None)
     darcy: DarcyCheck | None = doc(
         "water falling through a rigid porous skeleton (materials.soil.skeleton = "
         "\"rigid_porous\") under gravity alone, a unit hydraulic gradient: its pore velocity "

@@ -349,6 +349,55 @@ def profile_rmse(x_bins, z_bins, x_ref, y_ref) -> dict:
     return out
 
 
+def scour_axis(cfg: SceneConfig) -> tuple[float, float]:
+    """(bed level, the jet axis's x there): validation.scour's, or from the soil's top and
+    the first inflow's exit and direction."""
+    sc = cfg.validation.scour
+    top = sc.bed_top or max(b.max[1] for b in cfg.bodies if b.phase == "soil")
+    if sc.axis_x:
+        return top, sc.axis_x
+    from ..config.loader import inflow_frame
+    f = cfg.inflows[0]
+    (ux, uy), _ = inflow_frame(f)
+    along = (top - f.position[1]) / uy if abs(uy) > 1e-12 else 0.0
+    return top, f.position[0] + along * ux
+
+
+SCOUR_COLUMNS = ("max_depth_m", "left_depth_m", "right_depth_m", "width_m", "left_width_m",
+                 "right_width_m", "pit_area_m2", "heap_area_m2", "stress_front_depth_m")
+
+
+def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
+    """validation.scour: the pit's metrics (validation.scour) at every frame, written to
+    ``scour.csv``; returns the last frame's, the largest depth reached, and when the stress
+    wave's front first reached the bed's bottom (None if it did not)."""
+    from .interfaces import SOIL
+    from .scour import scour_metrics
+
+    sc, dx = cfg.validation.scour, cfg.numerics.dx
+    top, axis = scour_axis(cfg)
+    bottom = min(b.min[1] for b in cfg.bodies if b.phase == "soil")
+    lo = cfg.tank.min[0] if cfg.tank is not None else cfg.domain.min[0]
+    hi = cfg.tank.max[0] if cfg.tank is not None else cfg.domain.max[0]
+    rows = []
+    for path in sorted((run_dir / "frames").glob("frame_*.npz")):
+        with np.load(path) as f:
+            soil = np.broadcast_to(f["phase"], f["x"].shape[:1]) == SOIL
+            m = scour_metrics(f["x"][soil], f["sigma"][soil][:, 1, 1], dx, top, axis,
+                              (lo, hi), cfg.materials.soil.density, _gravity(cfg),
+                              sc.stress_fraction)
+            rows.append((float(f["time"]), m))
+    with open(run_dir / "scour.csv", "w", encoding="utf-8") as fh:
+        fh.write("time_s," + ",".join(SCOUR_COLUMNS) + "\n")
+        for t, m in rows:
+            fh.write(",".join(f"{v:.6g}" for v in (t, *(m[c] for c in SCOUR_COLUMNS))) + "\n")
+    reached = [t for t, m in rows if m["stress_front_depth_m"] >= top - bottom - dx]
+    return {"bed_top_m": top, "axis_x_m": axis, "final": rows[-1][1],
+            "final_time_s": rows[-1][0],
+            "largest_depth_m": max(m["max_depth_m"] for _, m in rows),
+            "stress_wave_at_bottom_s": reached[0] if reached else None}
+
+
 def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np.ndarray]]:
     """interfaces.csv (written by evaluate_run) as {requested time: {"x", "z1", "z2", "z3"}},
     each time's profile the one read off the frame nearest it."""
@@ -396,6 +445,8 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
         out["interfaces"] = _interfaces(cfg, run_dir)
     if v.darcy is not None:
         out["darcy"] = _darcy(cfg, run_dir)
+    if v.scour is not None:
+        out["scour"] = _scour(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
@@ -430,6 +481,9 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
             run_dir / "front.png", series,
             {Path(r).stem: load_series(r) for r in v.front.references},
             f"{cfg.case.name}: surge front"))
+    if v.scour is not None and (run_dir / "scour.csv").exists():
+        written.append(plots.plot_scour(run_dir / "scour.png", read_csv(run_dir / "scour.csv"),
+                                        f"{cfg.case.name}: the pit, {label}"))
     if v.darcy is not None:
         soil = cfg.materials.soil
         hist = darcy_history(cfg, run_dir)

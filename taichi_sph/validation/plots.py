@@ -281,3 +281,19 @@ def plot_darcy(path: str | pathlib.Path, t: ArrayLike, pore_velocity: ArrayLike,
     ax.set_ylim(0.0, 1.3 * darcy_velocity)
     ax.legend(loc="lower right")
     return _save(fig, path)
+
+
+def plot_scour(path: str | pathlib.Path, data: Mapping[str, ArrayLike], title: str
+               ) -> pathlib.Path:
+    """A jet's pit against time (scour.csv's columns): its depth and width to each side of
+    the axis, and the depth of the stress wave's front, in mm."""
+    fig, ax = _new_axes(title, "t (s)", "mm")
+    t = np.asarray(data["time_s"])
+    for key, label, style in (("left_depth_m", "pit depth, left of the axis", "-"),
+                              ("right_depth_m", "pit depth, right", "--"),
+                              ("left_width_m", "pit half-width at the bed level, left", "-"),
+                              ("right_width_m", "pit half-width, right", "--"),
+                              ("stress_front_depth_m", "stress wave front depth", ":")):
+        ax.plot(t, 1e3 * np.asarray(data[key]), style, label=label)
+    ax.legend(fontsize="small")
+    return _save(fig, path)
