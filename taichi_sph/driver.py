@@ -98,11 +98,17 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
 
     probes = folder.csv("probes.csv", ["time_s"] + [f"{p}_p_Pa" for p in sim.probe_names]) \
         if plan.has_probes else None
-    dynamic = plan.has_inflow or plan.has_outflow     # the water's count changes
+    # with inflows or outflow the counts change: injected (water), removed (per phase)
+    counters = []
+    if plan.has_water and (plan.has_inflow or plan.has_outflow):
+        counters += [("injected", lambda: sim.injected[None]),
+                     ("removed_water", lambda: sim.removed[None])]
+    if plan.has_soil and plan.has_outflow:
+        counters.append(("removed_soil", lambda: sim.soil.removed[None]))
     series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
                                        "total_J", "front_x_m", "max_speed_m_s",
                                        *[f"n_{p}" for p in phases],
-                                       *(["injected", "removed"] if dynamic else [])])
+                                       *[name for name, _ in counters]])
     frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
     series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
     bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
@@ -139,8 +145,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                                                          cfg.numerics.dx),
                               diagnostics.max_speed(arrays["v"]),
                               *[states[p]["x"].shape[0] for p in phases],
-                              *([int(sim.injected[None]), int(sim.removed[None])]
-                                if dynamic else [])])
+                              *[int(read()) for _, read in counters]])
             if want_frame:
                 folder.write_frame(t, phase, arrays)
 

@@ -62,7 +62,12 @@ class SoilPhase:
                             * math.hypot(*cfg.numerics.gravity),
                             porosity=soil.porosity, permeability=soil.permeability)
 
-        self.particles = ParticleSet("soil", scene.soil.count, sim.grid, deterministic)
+        # domain.outflow: soil thrown out of the domain is removed too (a jet's spray)
+        self.outflow = plan.has_outflow
+        self.particles = ParticleSet("soil", scene.soil.count, sim.grid, deterministic,
+                                     count=scene.soil.count if self.outflow else None)
+        if self.outflow:
+            self.removed = ti.field(ti.i32, shape=())
         sp = self.particles
         sp.add("x", real, (2,), state=True)            # x^n
         sp.add("v", real, (2,), state=True)            # v^n, predicted
@@ -109,7 +114,11 @@ class SoilPhase:
         self.particles.upload(x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma,
                               sigma_zz=soil.sigma_zz, v_half=soil.v, rho_half=soil.rho,
                               sigma_half=soil.sigma, sigma_zz_half=soil.sigma_zz,
-                              plastic_strain=np.zeros(soil.count), mass=soil.mass)
+                              plastic_strain=np.zeros(soil.count), mass=soil.mass,
+                              **({"kind": np.zeros(soil.count, np.int32)} if self.outflow
+                                 else {}))
+        if self.outflow:
+            self.removed[None] = 0
         self.particles.sort()
 
     def rates(self) -> None:
@@ -316,6 +325,11 @@ class SoilPhase:
             finite = sim._finite(sigma[0, 0]) and sim._finite(sigma[1, 1]) \
                 and sim._finite(sigma[0, 1]) and sim._finite(sigma_zz)
             code = sim._failure_code(x, v, sp.rho[i], prm.p_wave_speed, finite)
+            if ti.static(self.outflow):
+                if code == 3:                    # thrown out of the domain: removed
+                    sp.kind[i] = ParticleSet.DEAD
+                    ti.atomic_add(self.removed[None], 1)
+                    code = 0
             if code != 0:
                 ti.atomic_min(sim.failure[None], sim.failure_key(sp.id[i], 1, code))
 
@@ -325,8 +339,10 @@ class SoilPhase:
         mean stress I1/3, sqrt(J2), displacement from ``initial_x``, and ``erodible`` (the
         paper's figure 9: displaced by more than the initial spacing Δx)."""
         s = self.particles.gather("x", "v", "rho", "mass", "sigma", "sigma_zz",
-                                  "plastic_strain")
+                                  "plastic_strain", "id")
+        ids = s.pop("id")                    # the live particles' rows of ``initial_x``
         s = {k: v.astype(np.float64) for k, v in s.items()}
+        initial_x = initial_x[ids]
         i1 = s["sigma"][:, 0, 0] + s["sigma"][:, 1, 1] + s["sigma_zz"]
         mean = i1 / 3.0
         dev_xx, dev_yy, dev_zz = (s["sigma"][:, 0, 0] - mean, s["sigma"][:, 1, 1] - mean,

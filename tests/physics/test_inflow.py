@@ -33,11 +33,11 @@ def test_a_free_jet_keeps_its_count_its_width_and_its_speed(tmp_path):
     s = read_csv(tmp_path / "run" / "series.csv")
     initial = s["n_water"][0]
     assert initial == 8 * 3                                  # the buffer: 3 layers of 8
-    assert np.array_equal(s["n_water"], initial + s["injected"] - s["removed"])
+    assert np.array_equal(s["n_water"], initial + s["injected"] - s["removed_water"])
     expected = 8 * np.floor(2.0 * s["time_s"] / 0.005 + 1e-6)
     assert np.all(np.abs(s["injected"] - expected) <= 8)
     late = s["time_s"] > 0.3
-    assert s["removed"][late].min() > 0 and np.ptp(s["n_water"][late]) <= 16
+    assert s["removed_water"][late].min() > 0 and np.ptp(s["n_water"][late]) <= 16
     frame = np.load(sorted((tmp_path / "run" / "frames").glob("frame_*.npz"))[-1])
     x, v = frame["x"], frame["v"]
     band = np.abs(x[:, 1] - 0.2) < 0.005                      # 0.1 m below the exit
