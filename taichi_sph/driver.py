@@ -152,6 +152,14 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     status, message, failure = "completed", "", None
     compile_s = run_s = 0.0
     run_start = steps_timed = 0
+    # particle-steps of the timed loop: with inflows or outflow the counts change, so each
+    # step adds its own (the water's and the soil's live particles)
+    varying = plan.has_inflow or plan.has_outflow
+    particle_steps = 0
+
+    def live() -> int:
+        return ((sim.water.n if sim.water is not None else 0)
+                + (sim.soil.particles.n if sim.soil is not None else 0))
 
     def drawing_s():                    # time spent drawing the video so far
         return live.seconds if live is not None else 0.0
@@ -170,6 +178,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                 break
             sim.step()
             steps_timed += 1
+            particle_steps += live() if varying else n_particles
             record()
             bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
         run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
@@ -199,7 +208,8 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         # no rate (it is the renderer's cost, not the solver's).
         "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
                         "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
-        "particle_steps_per_s": n_particles * steps_timed / run_s if run_s > 0 else None,
+        "particle_steps_per_s": ((particle_steps if varying else n_particles * steps_timed)
+                                 / run_s if run_s > 0 else None),
         "mean_dt_s": sim.time / sim.steps if sim.steps else None,
         "frames": folder.frame_count, "backend": run_info["backend"],
         "taichi_version": backend["taichi_version"], "metrics": {},
