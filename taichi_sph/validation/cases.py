@@ -335,17 +335,16 @@ def profile_rmse(x_bins, z_bins, x_ref, y_ref) -> dict:
     against a simulated interface f given on bin centres (NaN where a bin holds none of
     it), linear between centres. Only points between two defined centres count (N of the
     total are reported): a profile is not extrapolated past the interface's ends or gaps."""
+    from .interfaces import interpolate_profile
+
     x_bins, z_bins = np.asarray(x_bins, float), np.asarray(z_bins, float)
     x_ref, y_ref = np.asarray(x_ref, float), np.asarray(y_ref, float)
-    k = np.searchsorted(x_bins, x_ref, side="right")
-    inside = (k > 0) & (k < x_bins.size)
-    lo, hi = np.clip(k - 1, 0, x_bins.size - 1), np.clip(k, 0, x_bins.size - 1)
-    ok = inside & np.isfinite(z_bins[lo]) & np.isfinite(z_bins[hi])
+    f = interpolate_profile(x_ref, x_bins, z_bins, float(x_bins[1] - x_bins[0]))
+    ok = np.isfinite(f)
     out = {"points_compared": int(ok.sum()), "points_total": int(x_ref.size),
            "rmse_m": float("nan")}
     if ok.any():
-        f = np.interp(x_ref[ok], x_bins, np.nan_to_num(z_bins))
-        out["rmse_m"] = float(np.sqrt(np.mean((y_ref[ok] - f) ** 2)))
+        out["rmse_m"] = float(np.sqrt(np.mean((y_ref[ok] - f[ok]) ** 2)))
     return out
 
 

@@ -72,3 +72,19 @@ def interfaces(x: np.ndarray, phase: np.ndarray, erodible: np.ndarray | None, dx
             "z1": column_tops(x, np.ones(phase.shape, bool), edges, dx, max_gap),
             "z2": column_tops(x, soil, edges, dx, max_gap),
             "z3": column_tops(x, immobile, edges, dx, max_gap)}
+
+
+def interpolate_profile(x_query: np.ndarray, centres: np.ndarray, heights: np.ndarray,
+                        dx: float) -> np.ndarray:
+    """Linear interpolation of a profile on bin centres Δx apart at ``x_query``; NaN unless
+    both centres that bracket a point (or the one it sits on) carry a height (so a profile
+    is never extrapolated past an interface's ends or across its gaps)."""
+    s = (x_query - centres[0]) / dx
+    lo = np.floor(s + 1e-9).astype(int)
+    frac = np.clip(s - lo, 0.0, 1.0)
+    on_centre = frac <= 1e-9
+    padded = np.r_[heights, np.nan]                 # index n reads as empty
+    h_lo = padded[np.clip(lo, -1, heights.size)]
+    h_hi = padded[np.clip(lo + 1, -1, heights.size)]
+    value = np.where(on_centre, h_lo, (1.0 - frac) * h_lo + frac * h_hi)
+    return np.where(np.isnan(h_lo) | (~on_centre & np.isnan(h_hi)), np.nan, value)

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .interfaces import STACK_GAP, column_tops
+from .interfaces import STACK_GAP, column_tops, interpolate_profile
 from .metrics import rmse
 from .reference import load_points
 
@@ -173,21 +173,6 @@ def failure_line(x: ArrayLike, plastic_strain: ArrayLike, dx: float, threshold: 
     return 0.5 * (edges[1:] + edges[:-1]), heights
 
 
-def _interp_where_bracketed(x_query: np.ndarray, centres: np.ndarray, heights: np.ndarray,
-                            dx: float) -> np.ndarray:
-    """Linear interpolation of a profile on bin centres Δx apart at ``x_query``; NaN unless
-    both centres that bracket a point (or the one it sits on) carry a height."""
-    s = (x_query - centres[0]) / dx
-    lo = np.floor(s + 1e-9).astype(int)
-    frac = np.clip(s - lo, 0.0, 1.0)
-    on_centre = frac <= 1e-9
-    padded = np.r_[heights, np.nan]                 # index n reads as empty
-    h_lo = padded[np.clip(lo, -1, heights.size)]
-    h_hi = padded[np.clip(lo + 1, -1, heights.size)]
-    value = np.where(on_centre, h_lo, (1.0 - frac) * h_lo + frac * h_hi)
-    return np.where(np.isnan(h_lo) | (~on_centre & np.isnan(h_hi)), np.nan, value)
-
-
 def _polyline_distance(points: np.ndarray, centres: np.ndarray, heights: np.ndarray
                        ) -> np.ndarray:
     """Shortest distance of each point to the polyline through (centre, height) of the
@@ -260,7 +245,7 @@ def compare_soil_collapse(x: ArrayLike, plastic_strain: ArrayLike, dx: float,
     surface_error = sim_surface - surf[:, 1]
 
     f_centres, f_heights = failure_line(pts, plastic_strain, dx, plastic_threshold, origin_x)
-    sim_failure = _interp_where_bracketed(fail[:, 0], f_centres, f_heights, dx)
+    sim_failure = interpolate_profile(fail[:, 0], f_centres, f_heights, dx)
     compared = ~np.isnan(sim_failure)
     distance = _polyline_distance(fail, f_centres, f_heights)
 
