@@ -15,6 +15,8 @@ m/s, for both numerics.interface_stress choices; the Darcy column
     python benchmarks/coupled.py               # all but H/Δx = 140 (about 15 min)
     python benchmarks/coupled.py --fine        # and 140
     python benchmarks/coupled.py --table-only  # rewrite RESULTS_coupled.md from the last results
+    python benchmarks/coupled.py --reevaluate  # the same, the metrics evaluated again from
+                                               # the run folders (after a metric changed)
     python benchmarks/coupled.py --only "H/dx=70"   # rerun the rows whose name holds it
 """
 from __future__ import annotations
@@ -162,6 +164,9 @@ def main():
     ap.add_argument("--fine", action="store_true", help="add H/Δx = 140 (about an hour here)")
     ap.add_argument("--table-only", action="store_true",
                     help="rewrite RESULTS_coupled.md from results_coupled.json without running")
+    ap.add_argument("--reevaluate", action="store_true",
+                    help="as --table-only, with each row's metrics evaluated again from its "
+                         "run folder under benchmarks/out/")
     ap.add_argument("--only", metavar="TEXT", action="append",
                     help="run only the cases whose name contains TEXT (repeatable; H/Δx = 140 "
                          "included), replacing their rows in results_coupled.json")
@@ -170,8 +175,15 @@ def main():
     table = ROOT / "benchmarks" / "RESULTS_coupled.md"
     fine = args.fine or (results.exists() and "H/dx=140" in results.read_text())
     command = "python benchmarks/coupled.py" + (" --fine" if fine else "")
-    if args.table_only:
+    if args.table_only or args.reevaluate:
         rows = json.loads(results.read_text())
+        if args.reevaluate:
+            from taichi_sph.validation.cases import evaluate_run
+            for r in rows:
+                if (ROOT / r["run_dir"] / "series.csv").exists():
+                    cfg = load_config(ROOT / r["config"], r["overrides"])
+                    r["metrics"] = evaluate_run(cfg, ROOT / r["run_dir"])
+            results.write_text(json.dumps(rows, indent=2, default=float))
     elif args.only:
         chosen = [c for c in cases(True) if any(text in c[0] for text in args.only)]
         if not chosen:

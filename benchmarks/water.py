@@ -313,7 +313,9 @@ def write_table(rows, path: Path, command: str):
              f"{len(__import__('os').sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. "
              "Wall time of the stepping loop; compile time (first step included) apart. "
              "Particle-steps/s count water particles only (walls are extra work). The soil's "
-             "table is [RESULTS_soil.md](RESULTS_soil.md) (`python benchmarks/soil.py`).", "",
+             "table is [RESULTS_soil.md](RESULTS_soil.md) (`python benchmarks/soil.py`), the "
+             "coupling's [RESULTS_coupled.md](RESULTS_coupled.md) (`python "
+             "benchmarks/coupled.py`).", "",
              "## Run time against error: water", "",
              "Dam break (paper 3.1) against Buchner 2002: P1 is the paper's 90 mm sensor on the "
              "right wall, its face from y = 0.160 down to 0.070 m (Marrone et al. 2011's set-up); "

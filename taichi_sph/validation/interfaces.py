@@ -6,7 +6,9 @@ default). In each bin the particles of the chosen set are sorted by height and c
 the lowest one while no vertical gap between consecutive particles exceeds ``max_gap``
 (2Δx by default); the interface is the last particle reached plus half a spacing (a
 particle's centre sits Δx/2 below the surface it bounds). Droplets and spray detached above
-the body therefore do not count, and a bin the set does not reach is NaN.
+the body therefore do not count, and a bin the set does not reach is NaN. A lone bin more
+than DIP_DEPTH spacings below both its neighbours (the scan stopped at a gap in a sheared
+lattice) is raised to the lower neighbour.
 
 - z1, the free surface: the top of water and sediment together (water standing on a bed,
   or the bed itself where it is dry);
@@ -69,9 +71,29 @@ def interfaces(x: np.ndarray, phase: np.ndarray, erodible: np.ndarray | None, dx
     soil = phase == SOIL
     immobile = soil if erodible is None else soil & ~np.asarray(erodible, dtype=bool)
     return {"x": 0.5 * (edges[1:] + edges[:-1]),
-            "z1": column_tops(x, np.ones(phase.shape, bool), edges, dx, max_gap),
-            "z2": column_tops(x, soil, edges, dx, max_gap),
-            "z3": column_tops(x, immobile, edges, dx, max_gap)}
+            "z1": lift_lone_dips(column_tops(x, np.ones(phase.shape, bool), edges, dx,
+                                             max_gap), DIP_DEPTH * dx),
+            "z2": lift_lone_dips(column_tops(x, soil, edges, dx, max_gap), DIP_DEPTH * dx),
+            "z3": lift_lone_dips(column_tops(x, immobile, edges, dx, max_gap),
+                                 DIP_DEPTH * dx)}
+
+
+# A bin whose interface lies more than this many spacings below both its neighbours is a gap
+# in a sheared lattice that the scan stopped at, not the surface: in the erodible dam break
+# at H/Δx = 140, 9 to 31 bins of z1 per profile dipped so, by up to 0.3 m, and they made most
+# of the interfaces' RMS change between resolutions.
+DIP_DEPTH = 2.0
+
+
+def lift_lone_dips(z: np.ndarray, depth: float) -> np.ndarray:
+    """``z`` with each bin that lies more than ``depth`` below both its neighbours (both
+    defined) raised to the lower of them; wider hollows, steps and NaN bins are kept."""
+    left, right = np.r_[np.nan, z[:-1]], np.r_[z[1:], np.nan]
+    lower = np.fmin(left, right)
+    lone = np.isfinite(left) & np.isfinite(right) & (z < lower - depth)
+    out = z.copy()
+    out[lone] = lower[lone]
+    return out
 
 
 def interpolate_profile(x_query: np.ndarray, centres: np.ndarray, heights: np.ndarray,

@@ -63,3 +63,14 @@ def test_a_water_only_scene_has_no_sediment_interfaces():
     f = interfaces(x, np.full(len(x), WATER), None, DX, (0.0, 0.2))
     assert np.all(np.isnan(f["z2"])) and np.all(np.isnan(f["z3"]))
     assert f["z1"] == pytest.approx(np.full(20, 0.1), abs=1e-9)
+
+
+def test_a_lone_dip_is_lifted_and_a_wider_hollow_kept():
+    from taichi_sph.validation.interfaces import lift_lone_dips
+    z = np.array([np.nan, 0.3, 0.3, 0.1, 0.3, 0.29, 0.1, 0.1, 0.3, 0.2, np.nan, 0.0, 0.2])
+    out = lift_lone_dips(z, 0.02)
+    assert out[3] == pytest.approx(0.3)                     # one bin, 0.2 below both
+    assert np.array_equal(out[6:8], z[6:8])                  # two bins wide: a hollow
+    assert out[11] == 0.0                                     # a neighbour undefined
+    assert np.isnan(out[0]) and np.isnan(out[10])
+    assert np.array_equal(np.delete(out, 3), np.delete(z, 3), equal_nan=True)
