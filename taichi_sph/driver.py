@@ -157,7 +157,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     varying = plan.has_inflow or plan.has_outflow
     particle_steps = 0
 
-    def live() -> int:
+    def live_particles() -> int:
         return ((sim.water.n if sim.water is not None else 0)
                 + (sim.soil.particles.n if sim.soil is not None else 0))
 
@@ -178,7 +178,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                 break
             sim.step()
             steps_timed += 1
-            particle_steps += live() if varying else n_particles
+            particle_steps += live_particles() if varying else n_particles
             record()
             bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
         run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
