@@ -114,6 +114,10 @@ def _print_check(info: dict) -> None:
     print(f"case            {info['case']}")
     print("particles       " + ", ".join(f"{k} {v}" for k, v in c.items()
                                           if v or k == "walls"))
+    if "water_slots" in info:
+        injected = sum(f["injected_by_end"] for f in info["inflows"])
+        print(f"water slots     {info['water_slots']} (inflows inject up to {injected} by the "
+              "end; run.max_particles)")
     print(f"spacing         dx = {info['dx']:g} m, h = {info['h']:g} m, "
           f"support 2h = {info['support_radius']:g} m, kernel {info['kernel']}")
     if "sound_speed" in info:
@@ -151,13 +155,13 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, "arch", None):       # --arch is run.arch, checked like the file
             overrides.append(f"run.arch={args.arch}")
         cfg = load_config(args.config, overrides)
+        from .driver import describe
+        info = describe(cfg)[0]           # the scene too: its particle counts are checked
     except ConfigError as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
 
-    from .driver import describe
     if args.command == "check":
-        info = describe(cfg)[0]
         if args.json:
             print(json.dumps(info, indent=2))
         else:

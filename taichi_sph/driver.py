@@ -67,6 +67,11 @@ def describe(cfg: SceneConfig):
         c = plan.sound_speed
         out["sound_speed"] = {"value": c.value, "e9_minimum": c.e9_minimum, "u_max": c.u_max,
                               "derived_from_e9": c.derived}
+    if plan.has_inflow or plan.has_outflow:
+        out["water_slots"] = scene.water_capacity
+        out["inflows"] = [{"particles_in_buffer": f.particles, "per_layer": f.per_layer,
+                           "injected_by_end": f.injected_by(cfg.run.end_time, cfg.numerics.dx)}
+                          for f in scene.inflows]
     return out, scene, plan
 
 

@@ -151,8 +151,8 @@ BAD_INPUTS = [
      "materials.water.density", "(missing)", "a number: reference density"),
     ("missing case name", _del("case", "name"),
      "case.name", "(missing)", "a string"),
-    ("missing bodies", _del("bodies"),
-     "bodies", "(missing)", "an array of tables"),
+    ("missing bodies", _del("bodies"),            # optional (a jet scene), but not with nothing
+     "bodies", "[]", "at least one [[bodies]] or [[inflows]] table"),
     # wrong types
     ("string for a number", _set("numerics", "dx", value="0.015"),
      "numerics.dx", "'0.015'", "a number"),
@@ -224,7 +224,7 @@ BAD_INPUTS = [
     ("body max below min", _set("bodies", 0, "max", value=[-0.5, 0.6]),
      "bodies[0].max", "-0.5, 0.6", "a corner above and right of bodies[0].min"),
     ("no bodies", _set("bodies", value=[]),
-     "bodies", "[]", "at least one [[bodies]] table"),
+     "bodies", "[]", "at least one [[bodies]] or [[inflows]] table"),
     # names and cross references
     ("duplicate body names", _add_body("column", [2.0, 0.0], [2.5, 0.5]),
      "bodies[1].name", "'column'", "a name not used by another of bodies"),
@@ -633,3 +633,36 @@ def test_gate_and_skeleton_keys_are_checked(config, override, key, shown, phrase
     raw = _read_toml(REPO / "configs" / config, [])
     apply_overrides(raw, [override])
     _assert_rejected(raw, Path(config).name, key, shown, phrase)
+
+
+INFLOW_BAD_INPUTS = [
+    ("inflows[0].speed=0.0", "inflows[0].speed", "0.0", "a jet speed > 0 in m/s"),
+    ("inflows[0].width=0.001", "inflows[0].width", "0.001",
+     "a width of at least one spacing, numerics.dx = 0.005 m"),
+    ("inflows[0].layers=-1", "inflows[0].layers", "-1", "an integer ≥ 0"),
+    ("inflows[0].position=[0.25, 0.36]", "inflows[0].position", "(0.25, 0.36)",
+     "the exit's centre inside the domain"),
+    ("inflows[0].position=[0.25, 0.34]", "inflows[0].position", "(0.25, 0.34)",
+     "a nozzle whose buffer"),
+    ("run.max_particles=-5", "run.max_particles", "-5", "an integer ≥ 0"),
+    ("validation.scour.stress_fraction=1.5", "validation.scour.stress_fraction", "1.5",
+     "a fraction in (0, 1)"),
+]
+
+
+@pytest.mark.parametrize("override, key, shown, phrase", INFLOW_BAD_INPUTS,
+                         ids=[row[1] for row in INFLOW_BAD_INPUTS])
+def test_inflow_keys_are_checked(override, key, shown, phrase):
+    from taichi_sph.config.loader import _read_toml
+
+    raw = _read_toml(REPO / "configs" / "jet_vertical.toml", [])
+    apply_overrides(raw, [override])
+    _assert_rejected(raw, "jet_vertical.toml", key, shown, phrase)
+
+
+def test_max_particles_below_the_start_is_refused_before_taichi_starts():
+    from taichi_sph.scene import build_scene
+    cfg = load_config(REPO / "configs" / "jet_vertical.toml", ["run.max_particles=5"])
+    with pytest.raises(ConfigError, match=r"run.max_particles = 5: expected at least the "
+                                          r"12 water particles"):
+        build_scene(cfg)
