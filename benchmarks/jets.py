@@ -36,9 +36,10 @@ def write_table(rows, path: Path, command: str):
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
              f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32, 0.5 s of "
              "jet at 10 m/s (c_f0 = 100 m/s from E9). Wall time of the stepping loop, compile "
-             "apart; particle-steps/s over water (buffers included) and soil, the water's "
-             "count as at the start (it grows as the jet enters).", "",
-             "| case | water at end / soil | steps | run s | M p-steps/s | injected / removed "
+             "apart; particle-steps/s over each step's live water (buffers included) and soil. "
+             "Removed: left the domain (domain.outflow), the soil as spray thrown above its "
+             "top (0.35 m) or over the box's walls.", "",
+             "| case | most water / soil at the start | steps | run s | M p-steps/s | injected / removed "
              "(water, soil) | pit depth left / right, mm | half-width left / right, mm | "
              "displaced, cm² | stress wave at the bottom, s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -55,7 +56,7 @@ def write_table(rows, path: Path, command: str):
             f"{r['injected']} / {r['removed_water']}, {r['removed_soil']} | "
             f"{f['left_depth_m'] * 1e3:.1f} / {f['right_depth_m'] * 1e3:.1f} | "
             f"{f['left_width_m'] * 1e3:.0f} / {f['right_width_m'] * 1e3:.0f} | "
-            f"{f['pit_area_m2'] * 1e4:.1f} | {m['stress_wave_at_bottom_s']} |")
+            f"{f['pit_area_m2'] * 1e4:.1f} | {m['stress_wave_at_bottom_s']:.4f} |")
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
