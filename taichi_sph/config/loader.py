@@ -540,7 +540,7 @@ def _check_validation(cfg: SceneConfig, source) -> None:
                  "to take it from", source)
         _require(0 < v.scour.stress_fraction < 1, "validation.scour.stress_fraction",
                  v.scour.stress_fraction, "a fraction in (0, 1)", source)
-    for name in ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy", "scour"):
+    for name in schema.FRAME_CHECKS:
         if getattr(v, name) is not None:
             _require(cfg.run.output_interval > 0, "run.output_interval", cfg.run.output_interval,
                      f"an interval > 0: validation.{name} reads the run's frames", source)

@@ -43,6 +43,10 @@ ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "
 Colormap = Literal["viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm",
                    "RdBu_r", "Blues", "jet"]
 
+# The [validation] tables that read a run's frames (so need run.output_interval > 0);
+# validation.cases.FRAME_CHECKS evaluates them, in this order.
+FRAME_CHECKS = ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy", "scour")
+
 KERNELS = get_args(Kernel)
 PHASES = get_args(Phase)
 

@@ -55,10 +55,12 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     has_outflow = cfg.domain.outflow and has_water
     c0 = derived.water_sound_speed(cfg) if has_water else None
     soil = derived.soil_constants(cfg) if has_soil else None
-    fastest = max(c0.value if c0 else 0.0, soil.p_wave_speed if soil else 0.0)
-    limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
     coupled = has_water and has_soil
     rigid_skeleton = has_soil and cfg.materials.soil.skeleton == "rigid_porous"
+    # the fastest signal sets dt; a rigid skeleton never moves, so carries none
+    fastest = max(c0.value if c0 else 0.0,
+                  soil.p_wave_speed if soil and not rigid_skeleton else 0.0)
+    limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
     stress_diffusion = n.stress_diffusion if has_soil and not rigid_skeleton else "none"
     lifted_walls = has_walls and any(w.lift_speed > 0 for w in cfg.walls)
     carried = ("the water's pressure continued to the soil" if n.interface_stress ==
@@ -68,9 +70,6 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
     if rigid_skeleton:
         coupling = ("the rigid porous soil around it: the seepage force only (E28–E29), the "
                     "water flowing through")
-    if rigid_skeleton:                   # the soil never moves: its dt limit does not apply
-        fastest = c0.value if c0 else 0.0
-        limits = derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf"))
     viscosity = n.laminar_viscosity if has_water and cfg.materials.water.dynamic_viscosity > 0 \
         else "none"
 

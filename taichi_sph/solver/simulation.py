@@ -384,8 +384,8 @@ class Simulation:
     def lift_walls(self, n_walls: ti.i32, time: ti.f64):
         """A gate (``walls[].lift_speed``): each lifted box stands at min(U t, its lift
         height) above where it started; its ghosts and their mirror points rise by this
-        step's share, and the ghost images take the velocity (0, rise/dt) (free slip about
-        it for the water, no slip for the soil). A box that has stopped rises no more."""
+        step's share, and its velocity (0, rise/dt) is what ``wall_push`` reads. A box that
+        has stopped rises no more."""
         dt = self.dt[None]
         for b in range(self.box_lift.shape[0]):
             lift = ti.cast(ti.min(self.box_speed[b] * time, self.box_height[b]), self.real)

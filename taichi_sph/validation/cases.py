@@ -410,6 +410,13 @@ def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np
     return out
 
 
+# The [validation] tables evaluated from the run's frames (config.schema.FRAME_CHECKS), in
+# the order metrics.json lists them.
+FRAME_CHECKS = {"hydrostatic": _hydrostatic, "geostatic": _geostatic,
+                "soil_collapse": _soil_collapse, "interfaces": _interfaces, "darcy": _darcy,
+                "scour": _scour}
+
+
 def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     """Every metric the config's [validation] asks for, as plain numbers."""
     run_dir = Path(run_dir)
@@ -434,18 +441,9 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
             if shift:
                 out["front"][ref]["with_gate_shift"] = {
                     "shift_T": shift, **metrics.front_rmse(T + shift, Z, ref_T, ref_Z)}
-    if v.hydrostatic is not None:
-        out["hydrostatic"] = _hydrostatic(cfg, run_dir)
-    if v.geostatic is not None:
-        out["geostatic"] = _geostatic(cfg, run_dir)
-    if v.soil_collapse is not None:
-        out["soil_collapse"] = _soil_collapse(cfg, run_dir)
-    if v.interfaces is not None:
-        out["interfaces"] = _interfaces(cfg, run_dir)
-    if v.darcy is not None:
-        out["darcy"] = _darcy(cfg, run_dir)
-    if v.scour is not None:
-        out["scour"] = _scour(cfg, run_dir)
+    for name, evaluate in FRAME_CHECKS.items():     # each [validation] table that reads frames
+        if getattr(v, name) is not None:
+            out[name] = evaluate(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)

@@ -250,3 +250,9 @@ def test_slab_middle_reads_the_bottom_row_of_the_middle_only():
     assert out["speed_x"] == pytest.approx(3.0)
     with pytest.raises(ValueError):
         slab_middle(x, v, p, half_width=0.0)
+
+
+def test_every_table_that_reads_frames_is_evaluated_and_needs_frames():
+    from taichi_sph.config import schema
+    from taichi_sph.validation.cases import FRAME_CHECKS
+    assert tuple(FRAME_CHECKS) == schema.FRAME_CHECKS
