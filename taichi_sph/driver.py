@@ -101,7 +101,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     wall_start = time.perf_counter()
     sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
 
-    probes = folder.csv("probes.csv", ["time_s"] + [f"{p}_p_Pa" for p in sim.probe_names]) \
+    probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes]) \
         if plan.has_probes else None
     # with inflows or outflow the counts change: injected (water), removed (per phase)
     counters = []
@@ -185,7 +185,8 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
             steps_timed += 1
             particle_steps += live_particles() if varying else n_particles
             record()
-            bar.update(sim.time, sim.steps, time.perf_counter() - run_start)
+            bar.update(sim.time, sim.steps, time.perf_counter() - run_start,
+                       particle_steps if varying else None)
         run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
         record(final=True)
     except (InstabilityError, KeyboardInterrupt) as err:

@@ -387,7 +387,17 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
                      f"{list(other.min)}–{list(other.max)}", source)
 
     _unique([p.name for p in cfg.probes], "probes", source)
+    has_water = "water" in phases or bool(cfg.inflows)
     for i, p in enumerate(cfg.probes):
+        if p.quantity == "soil_vertical_stress":
+            _require("soil" in phases, f"probes[{i}].quantity", p.quantity,
+                     "\"pressure\" or \"wall_force\": the scene has no soil", source)
+            _require(p.extent == (0.0, 0.0), f"probes[{i}].extent", list(p.extent),
+                     "[0, 0]: a soil_vertical_stress probe reads one point", source)
+        else:
+            _require(has_water, f"probes[{i}].quantity", p.quantity,
+                     "\"soil_vertical_stress\": the scene has no water, whose pressure "
+                     f"\"{p.quantity}\" reads", source)
         _require(_inside(p.position, p.position, dom.min, dom.max), f"probes[{i}].position",
                  p.position, "a point inside the domain", source)
         _require(p.samples >= 1, f"probes[{i}].samples", p.samples, "an integer ≥ 1", source)
@@ -401,6 +411,7 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
             _require(face_into_wall(cfg, p) is not None, f"probes[{i}].position",
                      p.position, "for quantity = \"wall_force\", a face (position to position "
                      "+ extent) lying on the face of a wall, with the solid on one side", source)
+        if p.quantity != "pressure":
             _require(p.interpolation == "shepard", f"probes[{i}].interpolation",
                      p.interpolation, "the default: interpolation applies to quantity = "
                      "\"pressure\" only", source)
@@ -413,8 +424,6 @@ def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
     if "soil" in phases:
         _require(s is not None, "materials.soil", None,
                  "a [materials.soil] table: the scene has soil bodies", source)
-        _require("water" in phases or not cfg.probes, "probes", [p.name for p in cfg.probes],
-                 "no probes: they read water pressure, and this scene has no water", source)
     if s is None:
         return
     key = "materials.soil"
@@ -476,7 +485,7 @@ def _check_validation(cfg: SceneConfig, source) -> None:
     from ..validation.reference import reference_path  # no taichi there either
 
     v = cfg.validation
-    probe_names = [p.name for p in cfg.probes]
+    probe_names = [p.name for p in cfg.probes if p.quantity != "soil_vertical_stress"]
     if v.probes:
         _require(v.reference_height > 0, "validation.reference_height", v.reference_height,
                  "the normalisation height H > 0 in m when probes are compared", source)
@@ -484,7 +493,7 @@ def _check_validation(cfg: SceneConfig, source) -> None:
              "a filter width ≥ 0 (0 compares the raw record)", source)
     for i, pr in enumerate(v.probes):
         _require(pr.probe in probe_names, f"validation.probes[{i}].probe", pr.probe,
-                 f"one of the probes: {probe_names}", source)
+                 f"one of the probes that read water: {probe_names}", source)
         _check_reference(pr.reference, f"validation.probes[{i}].reference", source, reference_path)
         _require(pr.rmse_interval[1] > pr.rmse_interval[0], f"validation.probes[{i}].rmse_interval",
                  list(pr.rmse_interval), "[T_start, T_end] with T_end > T_start", source)

@@ -30,7 +30,7 @@ WallGradient = Literal["kernel", "capped"]
 WallTension = Literal["push_only", "hold_off_face"]
 ParticleShifting = Literal["none", "sun2017"]
 WallContinuity = Literal["standard", "renormalised"]
-ProbeQuantity = Literal["pressure", "wall_force"]
+ProbeQuantity = Literal["pressure", "wall_force", "soil_vertical_stress"]
 StressDiffusion = Literal["none", "feng2021"]
 StressDiffusionRegion = Literal["interior", "everywhere"]
 InterfaceStress = Literal["both", "water_pressure"]
@@ -324,7 +324,10 @@ class ProbeConfig:
         "(read as `interpolation` says), or wall_force, for a face on a wall: the force the "
         "ghosts behind the face exert on the water, out of the wall, per unit length of face "
         "(Pa; the momentum the wall takes from the flow, as a transducer's membrane "
-        "integrates it; one reading per face, `samples` unused)", "pressure")
+        "integrates it; one reading per face, `samples` unused), or soil_vertical_stress: "
+        "the soil's σ_yy at a point (Pa, compression negative; the Shepard average over the "
+        "soil within 2h), which times a stress wave through a bed (validation.scour)",
+        "pressure")
     interpolation: ProbeInterpolation = doc(
         "how a point reads the water around it: shepard (Σ p_j W V_j / Σ W V_j, the mean of "
         "the water within 2h; on a wall's face it reads the water about half a spacing "
@@ -332,6 +335,13 @@ class ProbeConfig:
         "linear (a first-order moving-least-squares fit, which reproduces a linear field and "
         "so reads the value at the face itself; where the water around the point is too "
         "sparse to fit a plane it falls back to shepard)", "shepard")
+
+    @property
+    def column(self) -> str:
+        """Its column in probes.csv: NAME_p_Pa (water pressure, a wall's force per length)
+        or NAME_sigma_yy_Pa (the soil's vertical stress)."""
+        return f"{self.name}_sigma_yy_Pa" if self.quantity == "soil_vertical_stress" \
+            else f"{self.name}_p_Pa"
 
     def points(self) -> list[tuple[float, float]]:
         """The points the probe samples: its position, or the centres of `samples` equal

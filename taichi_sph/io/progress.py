@@ -79,16 +79,22 @@ class Progress:
         self.interval_s = min_interval_s if self.is_tty else non_tty_interval_s
         self._sim_time = 0.0
         self._steps = 0
+        self._particle_steps: int | None = None
         self._wall_run_s = 0.0
         self._last_shown_wall_s: float | None = None
         self._drawn_width = 0
         self._closed = False
 
-    def update(self, sim_time: float, steps: int, wall_run_s: float) -> None:
-        """Record the run state and redraw if the display interval has passed."""
+    def update(self, sim_time: float, steps: int, wall_run_s: float,
+               particle_steps: int | None = None) -> None:
+        """Record the run state and redraw if the display interval has passed.
+        ``particle_steps``, the particles advanced over ``wall_run_s`` summed step by step,
+        gives the rate where the count changes during the run (inflows, outflow); without
+        it the rate is ``n_particles`` times ``steps``."""
         if not self.enabled or self._closed:
             return
         self._sim_time, self._steps, self._wall_run_s = float(sim_time), int(steps), float(wall_run_s)
+        self._particle_steps = particle_steps
         if (
             self._last_shown_wall_s is not None
             and self._wall_run_s - self._last_shown_wall_s < self.interval_s
@@ -133,7 +139,9 @@ class Progress:
             f"steps {self._steps}",
         ]
         if self._wall_run_s > 0:
-            fields.append(_format_rate(self.n_particles * self._steps / self._wall_run_s))
+            done = (self._particle_steps if self._particle_steps is not None
+                    else self.n_particles * self._steps)
+            fields.append(_format_rate(done / self._wall_run_s))
         else:
             fields.append("-- p-steps/s")
         if final:

@@ -120,12 +120,13 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                      if coupled and not rigid_skeleton else "), ")
         if n.particle_shifting == "sun2017":
             leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
-        if has_inflow:
-            leapfrog += ("the inflows' buffers moved at the jet's speed, each particle that "
-                         "crosses its exit freed and replaced one buffer length back, ")
         if has_outflow:
             leapfrog += "water that left the domain removed, "
         passes.append(Pass("water_leapfrog", leapfrog + "stability checks"))
+        if has_inflow:
+            passes.append(Pass("advance_inflows", "the inflows' buffers moved at the jet's "
+                               "speed over the step's dt, each particle that crosses its exit "
+                               "freed and replaced one buffer length back"))
 
     if lifted_walls:
         passes.append(Pass("lift_walls", "a gate: the lifted boxes' ghosts (and their mirror "
@@ -163,11 +164,16 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                            + ("the water's dt (one for both phases), " if coupled else
                               "dt from the P-wave speed and the force limit (E33), ")
                            + "stability checks"))
-    if has_probes and has_water:
-        passes.append(Pass("probes", "water pressure at the probe points, a Shepard average "
-                           "or a linear fit (a sensor of finite size: the mean over points "
-                           "across its face), or the wall's force on the water per length of "
-                           "a face (wall_force)"))
+    if has_probes:
+        reads = []
+        if any(p.quantity != "soil_vertical_stress" for p in cfg.probes):
+            reads.append("water pressure at the probe points, a Shepard average or a linear "
+                         "fit (a sensor of finite size: the mean over points across its "
+                         "face), or the wall's force on the water per length of a face "
+                         "(wall_force)")
+        if any(p.quantity == "soil_vertical_stress" for p in cfg.probes):
+            reads.append("the soil's vertical stress at its probe points, a Shepard average")
+        passes.append(Pass("probes", "; ".join(reads)))
     return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled,
                 rigid_skeleton=rigid_skeleton, lifted_walls=lifted_walls, has_inflow=has_inflow,
                 has_outflow=has_outflow, has_walls=has_walls,

@@ -47,7 +47,8 @@ PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + co
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
 PROBE_BLOCK = 256      # probe samples kept on the device between reads
-PROBE_MODES = {"shepard": 0, "linear": 1, "wall_force": 2}   # how a probe point reads
+PROBE_MODES = {"shepard": 0, "linear": 1, "wall_force": 2,    # how a probe point reads
+               "soil_vertical_stress": 3}
 PROBE_FIT_MIN_DET = 1e-3  # a linear probe fits a plane only where det M ≥ this · M_00³
 HOLD_OFF_FACE = 0.4    # Δx: how far off a wall's face its tension may hold a particle
 
@@ -246,6 +247,8 @@ class Simulation:
 
     def _add_probes(self, cfg, scene, plan, real) -> None:
         self.probe_names = [p.name for p in cfg.probes]
+        # which readers _sample_probes compiles: those of the phases the scene has
+        self.probe_water, self.probe_soil = self.water is not None, self.soil is not None
         self.probe_rows = 0
         if plan.has_probes:
             # Every point every probe samples; a sensor of finite size owns several, whose
@@ -256,7 +259,7 @@ class Simulation:
             self.probe_x = ti.Vector.field(2, real, shape=len(self.probe_owner))
             self.probe_mode = ti.field(ti.i32, shape=len(self.probe_owner))
             self.probe_mode.from_numpy(np.repeat(
-                np.array([PROBE_MODES[p.quantity if p.quantity == "wall_force"
+                np.array([PROBE_MODES[p.quantity if p.quantity != "pressure"
                                       else p.interpolation] for p in cfg.probes],
                          dtype=np.int32), self.probe_counts))
             # A wall_force probe's face (one point each, its centre): the direction along
@@ -322,6 +325,8 @@ class Simulation:
             self.soil.rates()
         if self.water is not None:
             self.water_leapfrog(self.water.n)    # the one dt, then kick and drift
+            if self.has_inflow:
+                self.advance_inflows(self.water.n)
         if moving_soil:
             self.soil.leapfrog()
         dt = float(self.dt[None])
@@ -814,11 +819,8 @@ class Simulation:
         max_shift = shifting.MAX_SHIFT * self.dx
         for i in range(n):
             buffered = False
-            if ti.static(self.has_inflow):
-                k = self.water.kind[i] - BUFFER
-                if k >= 0:
-                    buffered = True
-                    self._advance_buffer(i, k, dt)
+            if ti.static(self.has_inflow):       # inflow buffers move in advance_inflows
+                buffered = self.water.kind[i] >= BUFFER
             if not buffered:
                 a, drho = self.water.dv[i], self.water.drho[i]
                 v_half = self.water.v_half[i] + kick * a
@@ -841,6 +843,16 @@ class Simulation:
                 if code != 0:
                     ti.atomic_min(self.failure[None],
                                   self.failure_key(self.water.id[i], 0, code))
+
+    @ti.kernel
+    def advance_inflows(self, n: ti.i32):
+        """The inflows' buffers over the step water_leapfrog chose (launched only in scenes
+        with [[inflows]]): each buffer particle moves with its jet (``_advance_buffer``)."""
+        dt = self.dt[None]
+        for i in range(n):
+            k = self.water.kind[i] - BUFFER
+            if k >= 0:
+                self._advance_buffer(i, k, dt)
 
     @ti.func
     def _advance_buffer(self, i, k, dt):
@@ -875,16 +887,44 @@ class Simulation:
     @ti.kernel
     def _sample_probes(self, n_probes: ti.i32, row: ti.i32):
         """Each probe point's reading (every point of a sensor of finite size): the water
-        pressure around it (``_interpolated_pressure``), or for a ``wall_force`` face the
-        wall's force on the water per unit length (``_wall_force_reading``)."""
+        pressure around it (``_interpolated_pressure``), for a ``wall_force`` face the
+        wall's force on the water per unit length (``_wall_force_reading``), or the soil's
+        vertical stress around it (``_soil_vertical_stress``)."""
         for k in range(n_probes):
             p = 0.0
-            if self.probe_mode[k] == PROBE_MODES["wall_force"]:
-                if ti.static(self.has_walls):
+            mode = self.probe_mode[k]
+            if mode == PROBE_MODES["wall_force"]:
+                if ti.static(self.has_walls and self.probe_water):
                     p = self._wall_force_reading(k)
+            elif mode == PROBE_MODES["soil_vertical_stress"]:
+                if ti.static(self.probe_soil):
+                    p = self._soil_vertical_stress(k)
             else:
-                p = self._interpolated_pressure(k)
+                if ti.static(self.probe_water):
+                    p = self._interpolated_pressure(k)
             self.probe_p[row, k] = p
+
+    @ti.func
+    def _soil_vertical_stress(self, k):
+        """The soil's vertical stress σ_yy at probe point k (Pa, compression negative): the
+        Shepard average Σ σ_yy,j W_kj V_j / Σ W_kj V_j over the soil within 2h, 0 where
+        there is none."""
+        xk = self.probe_x[k]
+        cx, cy = self.grid.cell_coords(xk)
+        soil = self.soil.particles
+        weights, weighted = 0.0, 0.0
+        for dy in range(-self.grid.reach, self.grid.reach + 1):
+            begin, end = soil.cells.row_range(cx, cy, dy)
+            for j in range(begin, end):
+                r2 = (soil.x[j] - xk).norm_sqr()
+                if r2 < self.support2:
+                    wt = self.w(ti.sqrt(r2), self.h) * soil.mass[j] / soil.rho[j]
+                    weights += wt
+                    weighted += wt * soil.sigma[j][1, 1]
+        sigma_yy = 0.0
+        if weights > 0.0:
+            sigma_yy = weighted / weights
+        return sigma_yy
 
     @ti.func
     def _interpolated_pressure(self, k):

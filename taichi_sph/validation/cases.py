@@ -44,9 +44,10 @@ def normalised_probes(cfg: SceneConfig, run_dir: Path):
     g, rho0, height = _gravity(cfg), cfg.materials.water.density, v.reference_height
     probes = read_csv(run_dir / "probes.csv")
     t = probes["time_s"] * math.sqrt(g / height)
+    column = {p.name: p.column for p in cfg.probes}
     out = {}
     for ref in v.probes:
-        out[ref.probe] = (t, probes[f"{ref.probe}_p_Pa"] / (rho0 * g * height), ref)
+        out[ref.probe] = (t, probes[column[ref.probe]] / (rho0 * g * height), ref)
     return out
 
 
@@ -363,13 +364,64 @@ def scour_axis(cfg: SceneConfig) -> tuple[float, float]:
 
 
 SCOUR_COLUMNS = ("max_depth_m", "left_depth_m", "right_depth_m", "width_m", "left_width_m",
-                 "right_width_m", "pit_area_m2", "heap_area_m2", "stress_front_depth_m")
+                 "right_width_m", "pit_area_m2", "heap_area_m2", "stress_front_depth_m",
+                 "depth_asymmetry", "width_asymmetry", "left_slope", "right_slope")
+
+
+def jet_reaches_bed_s(cfg: SceneConfig, bed_top: float, above: float = 0.0) -> float:
+    """When the first inflow's front, leaving its exit at t = 0 at its speed U, comes to
+    ``above`` (m) over the bed's level along its axis, under gravity's component along it,
+    g_a: d = U t + ½ g_a t², t = 2d / (U + sqrt(U² + 2 g_a d))."""
+    from ..config.loader import inflow_frame
+    f = cfg.inflows[0]
+    (ux, uy), _ = inflow_frame(f)
+    d = max((bed_top + above - f.position[1]) / uy, 0.0) if abs(uy) > 1e-12 else 0.0
+    g_along = cfg.numerics.gravity[0] * ux + cfg.numerics.gravity[1] * uy
+    return 2.0 * d / (f.speed + math.sqrt(max(f.speed ** 2 + 2.0 * g_along * d, 0.0)))
+
+
+def stress_wave(cfg: SceneConfig, run_dir: Path) -> dict | None:
+    """The stress wave timed by the soil-stress probes (probes.csv, every probe_interval):
+    when each probe's σ_yy first departs from its geostatic start by
+    validation.scour.stress_fraction (scour.stress_arrivals), against the elastic P wave's
+    arrival t_contact + r / c_p: t_contact is when the jet's front comes within the
+    kernel's support 2h of the bed, where the water starts to push on the soil (t_bed, when
+    it reaches the bed's level, is given too; ``jet_reaches_bed_s``), r the probe's distance
+    from where the axis meets the bed and c_p = sqrt((K + 4G/3)/ρ); the speed the arrivals
+    imply, free of when the wave starts (scour.wave_speed); and the arrival at the bed's
+    bottom (the deepest probe's, if within 2Δx of it). None without such probes."""
+    from ..scene.derived import soil_constants
+    from .scour import stress_arrivals, wave_speed
+    probes = [p for p in cfg.probes if p.quantity == "soil_vertical_stress"]
+    if not probes or not (run_dir / "probes.csv").exists():
+        return None
+    data = read_csv(run_dir / "probes.csv")
+    top, axis = scour_axis(cfg)
+    arrivals = stress_arrivals(data["time_s"], np.column_stack([data[p.column] for p in probes]),
+                               cfg.validation.scour.stress_fraction)
+    t_bed = jet_reaches_bed_s(cfg, top) if cfg.inflows else 0.0
+    support = 2.0 * cfg.numerics.h_over_dx * cfg.numerics.dx
+    t_contact = jet_reaches_bed_s(cfg, top, support) if cfg.inflows else 0.0
+    c_p = soil_constants(cfg).p_wave_speed
+    distances = [math.hypot(p.position[0] - axis, top - p.position[1]) for p in probes]
+    bottom = min(b.min[1] for b in cfg.bodies if b.phase == "soil")
+    deepest = int(np.argmin([p.position[1] for p in probes]))
+    at_bottom = (arrivals[deepest]
+                 if probes[deepest].position[1] <= bottom + 2.0 * cfg.numerics.dx else None)
+    return {"p_wave_speed_m_s": c_p, "jet_reaches_bed_s": t_bed,
+            "jet_within_support_s": t_contact,
+            "implied_speed_m_s": wave_speed(distances, arrivals),
+            "at_bottom_s": at_bottom,
+            "probes": {p.name: {"depth_m": top - p.position[1], "distance_m": r,
+                                "arrival_s": a, "p_wave_arrival_s": t_contact + r / c_p}
+                       for p, r, a in zip(probes, distances, arrivals)}}
 
 
 def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     """validation.scour: the pit's metrics (validation.scour) at every frame, written to
-    ``scour.csv``; returns the last frame's, the largest depth reached, and when the stress
-    wave's front first reached the bed's bottom (None if it did not)."""
+    ``scour.csv``; returns the last frame's, the largest depth reached, when the stress
+    wave's front first reached the bed's bottom in a frame (None if it did not), and with
+    soil-stress probes the wave timed between frames (``stress_wave``)."""
     from .interfaces import SOIL
     from .scour import scour_metrics
 
@@ -391,10 +443,14 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
         for t, m in rows:
             fh.write(",".join(f"{v:.6g}" for v in (t, *(m[c] for c in SCOUR_COLUMNS))) + "\n")
     reached = [t for t, m in rows if m["stress_front_depth_m"] >= top - bottom - dx]
-    return {"bed_top_m": top, "axis_x_m": axis, "final": rows[-1][1],
-            "final_time_s": rows[-1][0],
-            "largest_depth_m": max(m["max_depth_m"] for _, m in rows),
-            "stress_wave_at_bottom_s": reached[0] if reached else None}
+    out = {"bed_top_m": top, "axis_x_m": axis, "final": rows[-1][1],
+           "final_time_s": rows[-1][0],
+           "largest_depth_m": max(m["max_depth_m"] for _, m in rows),
+           "stress_wave_at_bottom_s": reached[0] if reached else None}
+    wave = stress_wave(cfg, run_dir)
+    if wave is not None:
+        out["stress_wave"] = wave
+    return out
 
 
 def read_interfaces(cfg: SceneConfig, run_dir: Path) -> dict[float, dict[str, np.ndarray]]:
@@ -481,6 +537,14 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
     if v.scour is not None and (run_dir / "scour.csv").exists():
         written.append(plots.plot_scour(run_dir / "scour.png", read_csv(run_dir / "scour.csv"),
                                         f"{cfg.case.name}: the pit, {label}"))
+        wave = stress_wave(cfg, run_dir)
+        if wave is not None:
+            data = read_csv(run_dir / "probes.csv")
+            written.append(plots.plot_stress_wave(
+                run_dir / "stress_wave.png", data["time_s"],
+                {p.name: data[p.column] for p in cfg.probes
+                 if p.quantity == "soil_vertical_stress"},
+                wave, f"{cfg.case.name}: the stress wave under the jet, {label}"))
     if v.darcy is not None:
         soil = cfg.materials.soil
         hist = darcy_history(cfg, run_dir)

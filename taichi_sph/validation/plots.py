@@ -285,9 +285,14 @@ def plot_darcy(path: str | pathlib.Path, t: ArrayLike, pore_velocity: ArrayLike,
 
 def plot_scour(path: str | pathlib.Path, data: Mapping[str, ArrayLike], title: str
                ) -> pathlib.Path:
-    """A jet's pit against time (scour.csv's columns): its depth and width to each side of
-    the axis, and the depth of the stress wave's front, in mm."""
-    fig, ax = _new_axes(title, "t (s)", "mm")
+    """A jet's pit against time (scour.csv's columns): above, its depth and width to each
+    side of the axis and the depth of the stress wave's front, in mm; below, its asymmetry,
+    (right - left)/(right + left) of the depths and half-widths, and the slope of each
+    wall."""
+    fig = Figure(figsize=(7.0, 7.0))
+    FigureCanvasAgg(fig)
+    ax, low = fig.subplots(2, 1, sharex=True)
+    ax.set_title(title)
     t = np.asarray(data["time_s"])
     for key, label, style in (("left_depth_m", "pit depth, left of the axis", "-"),
                               ("right_depth_m", "pit depth, right", "--"),
@@ -295,5 +300,45 @@ def plot_scour(path: str | pathlib.Path, data: Mapping[str, ArrayLike], title: s
                               ("right_width_m", "pit half-width, right", "--"),
                               ("stress_front_depth_m", "stress wave front depth", ":")):
         ax.plot(t, 1e3 * np.asarray(data[key]), style, label=label)
-    ax.legend(fontsize="small")
+    ax.set_ylabel("mm")
+    for key, label, style in (("depth_asymmetry", "depth asymmetry (R - L)/(R + L)", "-"),
+                              ("width_asymmetry", "half-width asymmetry", "--"),
+                              ("left_slope", "left wall's mean slope", ":"),
+                              ("right_slope", "right wall's mean slope", "-.")):
+        if key in data:
+            low.plot(t, np.asarray(data[key]), style, label=label)
+    low.axhline(0.0, color="0.5", lw=0.8)
+    low.set_xlabel("t (s)")
+    low.set_ylabel("asymmetry, slope")
+    for a in (ax, low):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def plot_stress_wave(path: str | pathlib.Path, t: ArrayLike, columns: Mapping[str, ArrayLike],
+                     wave: Mapping, title: str) -> pathlib.Path:
+    """The soil-stress probes' σ_yy against time, each as its departure from its start over
+    |its start| (the threshold fraction crossed marks the arrival), with the elastic P wave's
+    arrival (validation.cases.stress_wave) as a dashed line of the same colour."""
+    fig, ax = _new_axes(title, "t (ms)", r"$(\sigma_{yy} - \sigma_{yy,0}) / |\sigma_{yy,0}|$")
+    t = 1e3 * np.asarray(t)
+    for name, sigma in columns.items():
+        sigma = np.asarray(sigma, float)
+        start = sigma[0] if sigma[0] != 0.0 else 1.0
+        probe = wave["probes"][name]
+        line, = ax.plot(t, (sigma - sigma[0]) / abs(start),
+                        label=f"{name}, {1e3 * probe['depth_m']:.0f} mm deep")
+        ax.axvline(1e3 * probe["p_wave_arrival_s"], ls="--", color=line.get_color(), lw=0.9)
+        if probe["arrival_s"] is not None:
+            ax.plot(1e3 * probe["arrival_s"], 0.0, "o", color=line.get_color())
+    speed = wave["implied_speed_m_s"]
+    ax.set_xlim(0.0, min(t[-1], 4e3 * max(p["p_wave_arrival_s"]
+                                          for p in wave["probes"].values())))
+    ax.text(0.02, 0.97, f"dashed: P wave, c_p = {wave['p_wave_speed_m_s']:.1f} m/s, from the "
+            f"jet's front within 2h of the bed at {1e3 * wave['jet_within_support_s']:.1f} ms;"
+            "\ndots: arrivals"
+            + (f", implying {speed:.1f} m/s" if speed else ""),
+            transform=ax.transAxes, va="top", fontsize="small")
+    ax.legend(fontsize="small", loc="lower left")
     return _save(fig, path)

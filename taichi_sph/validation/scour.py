@@ -9,9 +9,17 @@ The bed's surface z_s(x) is a column scan of the soil (``interfaces.column_tops`
   side of the axis;
 - the soil displaced: the pit's area below the initial level (m² per metre of depth) and
   the area heaped above it;
+- the pit's asymmetry: (right - left)/(right + left) of its depths and of its half-widths
+  (0 for a symmetric pit, > 0 where the right side is deeper or wider), and the mean slope
+  of each of its walls, the deepest bin's depth over the distance from it to the pit's
+  edge on that side (so the wall the jet flows to, steeper, has the larger slope);
 - the stress wave's front: the depth below the initial level of the deepest soil particle
   whose vertical stress departs from the geostatic -ρ_s g (top - y) by more than
   ``fraction`` of it.
+
+Between frames, soil-stress probes (``quantity = "soil_vertical_stress"``) time the wave:
+``stress_arrivals`` gives when each probe's σ_yy first departs from its value at t = 0 by
+that fraction, and ``wave_speed`` the speed their arrivals imply.
 """
 from __future__ import annotations
 
@@ -41,7 +49,7 @@ def scour_metrics(x_soil: np.ndarray, sigma_yy: np.ndarray, dx: float, bed_top: 
            "right_depth_m": float(max(below[right].max(initial=0.0), 0.0)),
            "pit_area_m2": float(np.sum(np.clip(below, 0.0, None)) * dx),
            "heap_area_m2": float(np.sum(np.clip(-below, 0.0, None)) * dx)}
-    width = left_width = right_width = 0.0
+    width = left_width = right_width = left_slope = right_slope = 0.0
     if out["max_depth_m"] > 0.5 * dx:
         deep = np.nan_to_num(depth, nan=np.inf) > 0.5 * dx     # an empty bin: the pit's
         k = int(np.argmax(below))
@@ -52,10 +60,46 @@ def scour_metrics(x_soil: np.ndarray, sigma_yy: np.ndarray, dx: float, bed_top: 
             hi += 1
         a, b = centres[lo] - 0.5 * dx, centres[hi] + 0.5 * dx
         width, left_width, right_width = b - a, max(axis_x - a, 0.0), max(b - axis_x, 0.0)
+        left_slope = below[k] / max(centres[k] - a, 0.5 * dx)
+        right_slope = below[k] / max(b - centres[k], 0.5 * dx)
     out.update({"width_m": float(width), "left_width_m": float(left_width),
-                "right_width_m": float(right_width)})
+                "right_width_m": float(right_width),
+                "depth_asymmetry": asymmetry(out["left_depth_m"], out["right_depth_m"]),
+                "width_asymmetry": asymmetry(left_width, right_width),
+                "left_slope": float(left_slope), "right_slope": float(right_slope)})
     geostatic = -rho_soil * g * (bed_top - x_soil[:, 1])
     departed = np.abs(sigma_yy - geostatic) > fraction * np.abs(geostatic)
     deepest = bed_top - x_soil[departed, 1] if departed.any() else np.zeros(0)
     out["stress_front_depth_m"] = float(deepest.max()) if deepest.size else 0.0
     return out
+
+
+def asymmetry(left: float, right: float) -> float:
+    """(right - left)/(right + left), 0 when both are 0."""
+    total = left + right
+    return float((right - left) / total) if total > 0.0 else 0.0
+
+
+def stress_arrivals(t: np.ndarray, sigma_yy: np.ndarray, fraction: float) -> list:
+    """When each probe's vertical stress (columns of ``sigma_yy``, rows at times ``t``)
+    first departs from its value at the first row by more than ``fraction`` of it: a time,
+    or None where it never does (or the first value is 0: no geostatic stress to compare)."""
+    out = []
+    for column in np.atleast_2d(np.asarray(sigma_yy, float).T):
+        start = column[0]
+        departed = np.abs(column - start) > fraction * abs(start)
+        out.append(float(t[np.argmax(departed)]) if start != 0.0 and departed.any()
+                   else None)
+    return out
+
+
+def wave_speed(distances, arrivals) -> float | None:
+    """The speed a front's arrivals imply: the inverse slope of the least-squares line of
+    arrival time against distance travelled (None with fewer than two arrivals, or if they
+    do not come later farther away)."""
+    pairs = [(d, a) for d, a in zip(distances, arrivals) if a is not None]
+    if len(pairs) < 2:
+        return None
+    d, a = np.array(pairs).T
+    slope = np.polyfit(d, a, 1)[0]
+    return float(1.0 / slope) if slope > 0.0 else None

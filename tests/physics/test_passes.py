@@ -7,13 +7,15 @@ from taichi_sph.driver import run_case
 pytestmark = pytest.mark.physics
 
 SOLVER_KERNELS = {"_sort", "walls_from_water", "water_shear_stress", "water_rates",
-                  "renormalise_wall_continuity", "water_leapfrog", "_sample_probes"}
+                  "renormalise_wall_continuity", "water_leapfrog", "_sample_probes",
+                  "advance_inflows"}
 
 
-def _launched(tmp_path, overrides):
-    cfg = load_config("configs/dam_break.toml",
-                      ["numerics.dx=0.05", "run.end_time=0.02", "run.output_interval=0"] + overrides)
-    result = run_case(cfg, tmp_path / "run", progress=False, kernel_profiler=True)
+def _launched(tmp_path, overrides, config="configs/dam_break.toml", dx=0.05, end_time=0.02):
+    cfg = load_config(config, [f"numerics.dx={dx}", f"run.end_time={end_time}",
+                               "run.output_interval=0"] + overrides)
+    result = run_case(cfg, tmp_path / "run", progress=False, kernel_profiler=True,
+                      evaluate=False)
     return result.summary["kernels_launched"], result.summary["steps"]
 
 
@@ -43,6 +45,17 @@ def test_a_lifted_gate_adds_its_pass_and_sorts_the_walls_every_step(tmp_path):
         'walls=[{name="gate", min=[1.2, 0.0], max=[1.35, 0.8], lift_speed=2.0}]'])
     assert launched["lift_walls"] == steps
     assert launched["_sort"] == 2 * steps + 2
+
+
+def test_only_a_scene_with_inflows_launches_their_pass(tmp_path):
+    """The jets' buffers move in a pass of their own, advance_inflows, once a step; the dam
+    break (above) never launches it, and Taichi compiles a kernel at its first launch, so a
+    scene without inflows compiles none of it either. The outflow's removal is a branch of
+    the leap-frogs compiled only with domain.outflow (ti.static)."""
+    launched, steps = _launched(tmp_path, ["run.output_interval=0.01"],   # scour reads frames
+                                config="configs/jet_vertical.toml", dx=0.01, end_time=0.01)
+    assert launched["advance_inflows"] == steps
+    assert launched["water_leapfrog"] == steps
 
 
 @pytest.mark.parametrize("override, kernel", [

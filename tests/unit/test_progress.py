@@ -38,6 +38,15 @@ def test_non_tty_prints_full_lines_throttled():
     assert "[" not in lines[0]
 
 
+def test_a_changing_count_gives_its_rate_from_the_particle_steps():
+    """A jet's count grows: the rate is the particle-steps summed over the steps, not the
+    starting count times the steps."""
+    stream = io.StringIO()
+    progress = Progress(total_time=1.0, n_particles=1000, stream=stream)
+    progress.update(sim_time=0.5, steps=100, wall_run_s=10.0, particle_steps=2_500_000)
+    assert "250.00 k p-steps/s" in stream.getvalue()     # not 1000 · 100 / 10 = 10 k
+
+
 def test_non_tty_interval_is_configurable():
     stream = io.StringIO()
     progress = Progress(1.0, 10, stream=stream, non_tty_interval_s=1.0)

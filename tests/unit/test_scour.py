@@ -41,3 +41,55 @@ def test_an_asymmetric_pit_and_a_stress_wave():
     assert m["left_width_m"] == pytest.approx(0.03) and m["right_width_m"] == pytest.approx(0.08)
     assert m["pit_area_m2"] == pytest.approx(0.03 * 0.02 + 0.08 * 0.06)
     assert m["stress_front_depth_m"] == pytest.approx(0.105 - DX / 2, abs=DX / 2)
+
+
+def test_the_asymmetry_and_the_walls_slopes():
+    """A pit 2 cm deep and 3 cm wide left of the axis, 6 cm deep and 8 cm wide right: the
+    depths' and half-widths' asymmetry (R - L)/(R + L), and each wall's mean slope, the
+    deepest bin's depth over its distance to the pit's edge on that side."""
+    x, syy = _bed(pit_left=0.03, pit_right=0.08, depth_left=0.02, depth_right=0.06)
+    m = scour_metrics(x, syy, DX, 0.2, 0.5, (0.0, 1.0), 2000.0, 9.81)
+    assert m["depth_asymmetry"] == pytest.approx((0.06 - 0.02) / 0.08)
+    assert m["width_asymmetry"] == pytest.approx((0.08 - 0.03) / 0.11)
+    deepest = 0.5 + DX / 2                     # the first bin right of the axis (argmax)
+    assert m["left_slope"] == pytest.approx(0.06 / (deepest - 0.47))
+    assert m["right_slope"] == pytest.approx(0.06 / (0.58 - deepest))
+    flat = scour_metrics(*_bed(depth_left=0.0, depth_right=0.0), DX, 0.2, 0.5, (0.0, 1.0),
+                         2000.0, 9.81)
+    assert flat["depth_asymmetry"] == flat["width_asymmetry"] == flat["left_slope"] == 0.0
+
+
+def test_stress_arrivals_and_the_speed_they_imply():
+    """Three probes 5, 10 and 20 cm deep under a front that leaves the surface at 5 ms and
+    runs at 20 m/s, with a ramp 1 ms long to 3× the geostatic stress: each arrival is where
+    the ramp crosses the fraction (10%: 0.05 ms into it), the speed their slope gives is the
+    front's, a probe the front never reaches has none, and one at the surface (σ = 0 at the
+    start) none either."""
+    from taichi_sph.validation.scour import stress_arrivals, wave_speed
+    t = np.arange(0.0, 0.03, 1e-5)
+    depths = np.array([0.05, 0.10, 0.20])
+    start = -2000.0 * 9.81 * depths
+    front = 0.005 + depths / 20.0
+    ramp = np.clip((t[:, None] - front) / 1e-3, 0.0, 1.0)
+    sigma = start * (1.0 + 2.0 * ramp)
+    arrivals = stress_arrivals(t, sigma, 0.1)
+    assert arrivals == pytest.approx(front + 0.05e-3, abs=1.5e-5)
+    assert wave_speed(depths, arrivals) == pytest.approx(20.0, rel=1e-3)
+    never = stress_arrivals(t, np.column_stack([sigma[:, 0], np.full(t.size, -100.0),
+                                                np.zeros(t.size)]), 0.1)
+    assert never[1:] == [None, None]
+    assert wave_speed([0.05, 0.1], [0.01, None]) is None
+    assert wave_speed([0.05, 0.1], [0.01, 0.005]) is None     # earlier farther: no front
+
+
+def test_the_jet_reaches_the_bed_at_its_speed_plus_gravity():
+    """The vertical jet 5 cm above the bed at 10 m/s: d = U t + ½ g t²; the oblique one at
+    45° covers 5 cm of height along 5√2 cm of axis with g/√2 along it."""
+    import math
+    from taichi_sph.config import load_config
+    from taichi_sph.validation.cases import jet_reaches_bed_s
+    for config, d, g_a in (("configs/jet_vertical.toml", 0.05, 9.81),
+                           ("configs/jet_oblique.toml", 0.05 * math.sqrt(2), 9.81 / math.sqrt(2))):
+        t = jet_reaches_bed_s(load_config(config), 0.2)
+        assert 10.0 * t + 0.5 * g_a * t * t == pytest.approx(d, rel=1e-12)
+        assert 0.997 * d / 10.0 < t < d / 10.0     # earlier by about g t / 2U = 0.25%
