@@ -37,7 +37,13 @@ from runs import run_row  # noqa: E402
 CASES = [("jet_vertical dx=10mm", "configs/jet_vertical.toml", ["numerics.dx=0.01"]),
          ("jet_vertical dx=5mm (the paper's)", "configs/jet_vertical.toml", []),
          ("jet_oblique dx=5mm", "configs/jet_oblique.toml", ["numerics.dx=0.005"]),
-         ("jet_oblique dx=2.5mm (the paper's)", "configs/jet_oblique.toml", [])]
+         ("jet_oblique dx=2.5mm (the paper's)", "configs/jet_oblique.toml", []),
+         ("jet_oblique_low_nozzle dx=5mm", "configs/jet_oblique_low_nozzle.toml",
+          ["numerics.dx=0.005"])]
+# The machine's speed on the day: the water dam break at H/Δx = 20, whose row in
+# benchmarks/RESULTS.md (results_water.json) was measured on an earlier day.
+CALIBRATION = ("dam_break H/dx=20", "configs/dam_break.toml",
+               ["numerics.dx=0.03", "run.output_interval=0.25"])
 
 
 ASYMMETRY_TIMES = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
@@ -47,7 +53,24 @@ def _ms(value) -> str:
     return f"{value * 1e3:.1f}" if value is not None else "–"
 
 
-def write_table(rows, path: Path, command: str):
+def _calibration_line(calibration) -> list[str]:
+    """How fast this machine ran the water dam break at H/Δx = 20 beside the jets, against
+    the row in results_water.json."""
+    if not calibration:
+        return []
+    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
+    ref = next((r for r in water if r["case"] == calibration["case"]), None)
+    if ref is None:
+        return []
+    return ["", f"The machine on the day: the water dam break at H/Δx = 20 ran "
+            f"{calibration['steps']} steps in {calibration['run_s']:.1f} s here "
+            f"({calibration['particle_steps_per_s'] / 1e6:.2f} M p-steps/s), against "
+            f"{ref['run_s']:.1f} s ({ref['particle_steps_per_s'] / 1e6:.2f} M) in "
+            "benchmarks/RESULTS.md: divide this table's times by "
+            f"{calibration['run_s'] / ref['run_s']:.2f} to compare them with the other tables."]
+
+
+def write_table(rows, path: Path, command: str, calibration=None):
     lines = ["# Benchmark results: the jets", "",
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
              f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32, 0.5 s of "
@@ -55,7 +78,10 @@ def write_table(rows, path: Path, command: str):
              "apart; particle-steps/s over each step's live water (buffers included) and soil. "
              "Removed: left the domain (domain.outflow), almost all of the soil as spray "
              "thrown over the box's walls. Count: the water's and the soil's counts equal "
-             "their start plus injected minus removed at every series row (every 2 ms).", "",
+             "their start plus injected minus removed at every series row (every 2 ms). "
+             "The nozzles are 10 cm above the bed (5 jet widths); the low-nozzle row, 5 cm."]
+    lines += _calibration_line(calibration)
+    lines += ["",
              "| case | most water / soil at the start | steps | run s | M p-steps/s | injected / removed "
              "(water, soil) | count adds up | pit depth left / right, mm | half-width left / "
              "right, mm | displaced, cm² |",
@@ -83,7 +109,7 @@ def write_table(rows, path: Path, command: str):
               "t_contact being when the jet's front comes within 2h of the bed and begins to "
               "push on it. The implied speed is the inverse slope of arrival against depth, "
               "free of when the wave starts. The frame column is the first frame (every "
-              "10 ms) in which a particle at the bottom departs.", "",
+              "5 ms) in which a particle at the bottom departs.", "",
               "| case | arrival at 50 / 100 / 150 / 195 mm, ms | P wave at them, ms | implied "
               "speed, m/s | c_p, m/s | at the bottom, by the probes / by the frames, ms |",
               "|---|---|---|---|---|---|"]
@@ -98,6 +124,21 @@ def write_table(rows, path: Path, command: str):
             f"{' / '.join(_ms(p['p_wave_arrival_s']) for p in probes)} | "
             f"{f'{speed:.1f}' if speed else '–'} | {w['p_wave_speed_m_s']:.1f} | "
             f"{_ms(w['at_bottom_s'])} / {_ms(r['metrics']['scour']['stress_wave_at_bottom_s'])} |")
+    lines += ["", "## The jet's column", "",
+              "Half-way from the exit to the bed, over the frames after the jet reached the "
+              "bed: the mean speed along the axis and the width across it of the water there "
+              "moving down the jet (validation.scour's jet_column), against free fall from "
+              "the exit, V = sqrt(U² + 2 g_a d), and the width its flux gives, W U / V.", "",
+              "| case | section, mm from the exit | frames | speed / free fall, m/s | width / "
+              "W U / V, mm |", "|---|---|---|---|---|"]
+    for r in rows:
+        c = r.get("metrics", {}).get("scour", {}).get("jet_column")
+        if not c or c["speed_m_s"] is None:
+            continue
+        lines.append(f"| {r['case']} | {c['distance_from_exit_m'] * 1e3:.0f} | {c['frames']} | "
+                     f"{c['speed_m_s']:.2f} / {c['expected_speed_m_s']:.2f} "
+                     f"({100 * (c['speed_m_s'] / c['expected_speed_m_s'] - 1):+.1f}%) | "
+                     f"{c['width_m'] * 1e3:.1f} / {c['expected_width_m'] * 1e3:.1f} |")
     lines += ["", "## The pit's asymmetry against time", "",
               "(right − left)/(right + left) of the pit's depths and of its half-widths about "
               "the jet's axis (0: symmetric; > 0: deeper, wider on the right, where the "
@@ -174,15 +215,21 @@ def main():
     args = ap.parse_args()
     results = ROOT / "benchmarks" / "results_jets.json"
     table = ROOT / "benchmarks" / "RESULTS_jets.md"
-    rows = (json.loads(results.read_text()) if args.table_only
-            else [run_one(*c) for c in CASES])
+    if args.table_only:
+        saved = json.loads(results.read_text())
+        rows, calibration = saved["rows"], saved.get("calibration")
+    else:
+        calibration = run_row(*CALIBRATION)[1]
+        rows = [run_one(*c) for c in CASES]
     if args.videos and not args.table_only:
         for row in rows:
             if "the paper's" in row["case"] and row["status"] == "completed":
                 row["videos"] = render_videos(row)
     if not args.table_only:
-        results.write_text(json.dumps(rows, indent=2, default=float))
-    write_table(rows, table, "python benchmarks/jets.py" + (" --videos" if args.videos else ""))
+        results.write_text(json.dumps({"calibration": calibration, "rows": rows}, indent=2,
+                                      default=float))
+    write_table(rows, table, "python benchmarks/jets.py" + (" --videos" if args.videos else ""),
+                calibration)
     print(table.read_text())
 
 

@@ -365,7 +365,8 @@ def scour_axis(cfg: SceneConfig) -> tuple[float, float]:
 
 SCOUR_COLUMNS = ("max_depth_m", "left_depth_m", "right_depth_m", "width_m", "left_width_m",
                  "right_width_m", "pit_area_m2", "heap_area_m2", "stress_front_depth_m",
-                 "depth_asymmetry", "width_asymmetry", "left_slope", "right_slope")
+                 "depth_asymmetry", "width_asymmetry", "left_slope", "right_slope",
+                 "jet_speed_m_s", "jet_width_m")
 
 
 def jet_reaches_bed_s(cfg: SceneConfig, bed_top: float, above: float = 0.0) -> float:
@@ -422,21 +423,37 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     ``scour.csv``; returns the last frame's, the largest depth reached, when the stress
     wave's front first reached the bed's bottom in a frame (None if it did not), and with
     soil-stress probes the wave timed between frames (``stress_wave``)."""
-    from .interfaces import SOIL
-    from .scour import scour_metrics
+    from ..config.loader import inflow_frame
+    from .interfaces import SOIL, WATER
+    from .scour import jet_column, scour_metrics
 
     sc, dx = cfg.validation.scour, cfg.numerics.dx
     top, axis = scour_axis(cfg)
+    # the jet's column half-way from the exit to the bed (its first inflow's)
+    jet = cfg.inflows[0] if cfg.inflows else None
+    if jet is not None:
+        direction = inflow_frame(jet)[0]
+        to_bed = (top - jet.position[1]) / direction[1] if abs(direction[1]) > 1e-12 else 0.0
+        g_along = float(np.dot(cfg.numerics.gravity, direction))
+        expected_speed = math.sqrt(jet.speed ** 2 + g_along * to_bed)   # free fall to d/2
+
     bottom = min(b.min[1] for b in cfg.bodies if b.phase == "soil")
     lo = cfg.tank.min[0] if cfg.tank is not None else cfg.domain.min[0]
     hi = cfg.tank.max[0] if cfg.tank is not None else cfg.domain.max[0]
     rows = []
     for path in sorted((run_dir / "frames").glob("frame_*.npz")):
         with np.load(path) as f:
-            soil = np.broadcast_to(f["phase"], f["x"].shape[:1]) == SOIL
+            phase = np.broadcast_to(f["phase"], f["x"].shape[:1])
+            soil = phase == SOIL
             m = scour_metrics(f["x"][soil], f["sigma"][soil][:, 1, 1], dx, top, axis,
                               (lo, hi), cfg.materials.soil.density, _gravity(cfg),
                               sc.stress_fraction)
+            m["jet_speed_m_s"] = m["jet_width_m"] = float("nan")
+            if jet is not None:
+                water = phase == WATER
+                m["jet_speed_m_s"], m["jet_width_m"] = jet_column(
+                    f["x"][water], f["v"][water], jet.position, direction, jet.speed,
+                    jet.width, 0.5 * to_bed, dx)
             rows.append((float(f["time"]), m))
     with open(run_dir / "scour.csv", "w", encoding="utf-8") as fh:
         fh.write("time_s," + ",".join(SCOUR_COLUMNS) + "\n")
@@ -447,6 +464,15 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
            "final_time_s": rows[-1][0],
            "largest_depth_m": max(m["max_depth_m"] for _, m in rows),
            "stress_wave_at_bottom_s": reached[0] if reached else None}
+    if jet is not None:      # the column once the jet has reached the bed, against free fall
+        t_bed = jet_reaches_bed_s(cfg, top)
+        seen = [m for t, m in rows if t > t_bed and np.isfinite(m["jet_speed_m_s"])]
+        out["jet_column"] = {
+            "distance_from_exit_m": 0.5 * to_bed, "frames": len(seen),
+            "speed_m_s": float(np.mean([m["jet_speed_m_s"] for m in seen])) if seen else None,
+            "width_m": float(np.mean([m["jet_width_m"] for m in seen])) if seen else None,
+            "expected_speed_m_s": expected_speed,
+            "expected_width_m": jet.width * jet.speed / expected_speed}
     wave = stress_wave(cfg, run_dir)
     if wave is not None:
         out["stress_wave"] = wave

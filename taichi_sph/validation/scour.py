@@ -103,3 +103,22 @@ def wave_speed(distances, arrivals) -> float | None:
     d, a = np.array(pairs).T
     slope = np.polyfit(d, a, 1)[0]
     return float(1.0 / slope) if slope > 0.0 else None
+
+
+def jet_column(x_water: np.ndarray, v_water: np.ndarray, exit_centre, direction, speed: float,
+               width: float, distance: float, dx: float) -> tuple[float, float]:
+    """The jet's column ``distance`` (m) down its axis from the exit: the mean speed along
+    the axis and the width across it (the centres' span plus one spacing) of the water
+    within a spacing of that section, within two jet widths of the axis and moving down
+    the jet at more than half its speed (so that spray crossing the section is left out).
+    (NaN, NaN) where no such water is there yet."""
+    d = np.asarray(direction, float)
+    across = np.array([-d[1], d[0]])
+    rel = np.asarray(x_water, float) - np.asarray(exit_centre, float)
+    along_v = np.asarray(v_water, float) @ d
+    section = ((np.abs(rel @ d - distance) < dx) & (np.abs(rel @ across) < 2.0 * width)
+               & (along_v > 0.5 * speed))
+    if not section.any():
+        return float("nan"), float("nan")
+    offsets = rel[section] @ across
+    return float(np.mean(along_v[section])), float(np.ptp(offsets) + dx)

@@ -83,13 +83,13 @@ def test_stress_arrivals_and_the_speed_they_imply():
 
 
 def test_the_jet_reaches_the_bed_at_its_speed_plus_gravity():
-    """The vertical jet 5 cm above the bed at 10 m/s: d = U t + ½ g t²; the oblique one at
-    45° covers 5 cm of height along 5√2 cm of axis with g/√2 along it."""
+    """The vertical jet 10 cm above the bed at 10 m/s: d = U t + ½ g t²; the oblique one at
+    45° covers 10 cm of height along 10√2 cm of axis with g/√2 along it."""
     import math
     from taichi_sph.config import load_config
     from taichi_sph.validation.cases import jet_reaches_bed_s
-    for config, d, g_a in (("configs/jet_vertical.toml", 0.05, 9.81),
-                           ("configs/jet_oblique.toml", 0.05 * math.sqrt(2), 9.81 / math.sqrt(2))):
+    for config, d, g_a in (("configs/jet_vertical.toml", 0.1, 9.81),
+                           ("configs/jet_oblique.toml", 0.1 * math.sqrt(2), 9.81 / math.sqrt(2))):
         t = jet_reaches_bed_s(load_config(config), 0.2)
         assert 10.0 * t + 0.5 * g_a * t * t == pytest.approx(d, rel=1e-12)
-        assert 0.997 * d / 10.0 < t < d / 10.0     # earlier by about g t / 2U = 0.25%
+        assert 0.995 * d / 10.0 < t < d / 10.0     # earlier by about g t / 2U = 0.5%
