@@ -10,7 +10,8 @@ probes under the axis against the elastic P wave. A second table gives the pit's
 against time. No measured pits exist for these cases, so the change from the coarser run
 is the measure.
 
-    python benchmarks/jets.py               # about 15 min
+    python benchmarks/jets.py               # about 50 min on 2026-12-16's slow machine
+                                            # (20 on one as fast as the other tables')
     python benchmarks/jets.py --videos      # and the paper-resolution runs' videos, by phase
                                             # and state and by vertical stress (in their
                                             # run folders under benchmarks/out/)
@@ -159,7 +160,7 @@ def write_table(rows, path: Path, command: str, calibration=None):
     if videos:
         lines += ["", "## Videos", "",
                   "`python benchmarks/jets.py --videos` draws the paper-resolution runs' frames "
-                  "(every 10 ms) with `taichi-sph render`, by phase and state (water blue, "
+                  "(every 5 ms) with `taichi-sph render`, by phase and state (water blue, "
                   "immobile sand red, erodible sand green: displaced by more than Δx) and by "
                   "vertical stress; they land in the run folders (not committed).", "",
                   "| case | video | frames | render s |", "|---|---|---|---|"]
@@ -228,7 +229,8 @@ def main():
     if not args.table_only:
         results.write_text(json.dumps({"calibration": calibration, "rows": rows}, indent=2,
                                       default=float))
-    write_table(rows, table, "python benchmarks/jets.py" + (" --videos" if args.videos else ""),
+    videos = any(r.get("videos") for r in rows)
+    write_table(rows, table, "python benchmarks/jets.py" + (" --videos" if videos else ""),
                 calibration)
     print(table.read_text())
 

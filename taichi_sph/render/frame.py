@@ -62,16 +62,20 @@ def make_view(opts: RenderConfig, points: np.ndarray, dx: float) -> View:
 
 def default_range(cfg: SceneConfig) -> dict[str, tuple[float, float]]:
     """Physical colour bar ranges (in the shown units) for a scene: ρgH of its tallest body
-    for pressures and stresses (ρ the water's, or the soil's in a soil scene), sqrt(2gH) for
-    speed."""
+    for the pressure (ρ the water's, or the soil's in a soil scene); for the vertical stress
+    and sqrt(J2), with soil, the soil's geostatic ρ_s g H_s at the bottom of its tallest
+    body (the sediment carries the larger stress); sqrt(2gH) for speed."""
     g = math.hypot(*cfg.numerics.gravity) or 9.81
     tallest = max((b.max[1] - b.min[1] for b in cfg.bodies), default=1.0)
     phase = cfg.materials.water or cfg.materials.soil
     rho = phase.density if phase is not None else 1000.0
     p_scale = rho * g * tallest * 1e-3              # kPa
-    return {"pressure": (0.0, p_scale), "vertical_stress": (-p_scale, 0.0),
+    soil = [b.max[1] - b.min[1] for b in cfg.bodies if b.phase == "soil"]
+    s_scale = (cfg.materials.soil.density * g * max(soil) * 1e-3
+               if soil and cfg.materials.soil is not None else p_scale)
+    return {"pressure": (0.0, p_scale), "vertical_stress": (-s_scale, 0.0),
             "speed": (0.0, math.sqrt(2.0 * g * tallest)),
-            "sqrt_j2": (0.0, 0.5 * p_scale), "plastic_strain": (0.0, 1.0)}
+            "sqrt_j2": (0.0, 0.5 * s_scale), "plastic_strain": (0.0, 1.0)}
 
 
 def choose_backend(name: str, width: int, height: int, capacity: int, log=print):

@@ -9,6 +9,18 @@ from PIL import Image, ImageDraw, ImageFont
 from .style import TEXT
 
 
+def _font(size: int):
+    """DejaVu Sans, which matplotlib ships (Pillow's default font has no Greek: the σ of
+    "σ_yy" was drawn as a box), or Pillow's default where it cannot be read."""
+    try:
+        import matplotlib
+        from pathlib import Path
+        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf"
+                                      / "DejaVuSans.ttf"), size)
+    except (ImportError, OSError):
+        return ImageFont.load_default(size=size)
+
+
 def _rgb255(c) -> tuple[int, int, int]:
     return tuple(int(round(255 * v)) for v in c)
 
@@ -17,7 +29,7 @@ class Overlay:
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
         self.size = max(10, int(round(height / 32)))
-        self.font = ImageFont.load_default(size=self.size)
+        self.font = _font(self.size)
         self.line_width = max(2, int(round(height / 240)))
 
     def draw(self, image: np.ndarray, lines, clock: str | None, *, colour_bar=None,
@@ -43,8 +55,10 @@ class Overlay:
         d.rectangle([x0 - margin, y0 - margin, x1 + margin, y1 + margin], fill=(255, 255, 255))
 
     def _colour_bar(self, pic, d, label, value_range, lut, pad):
-        bar_w, bar_h = max(self.width // 4, 60), max(self.size // 2, 6)
-        x0 = self.width - bar_w - 3 * pad
+        # the bar at least as wide as its label, so that the label stays in the picture
+        label_w = int(np.ceil(d.textlength(label, font=self.font)))
+        bar_w, bar_h = max(self.width // 4, 60, label_w), max(self.size // 2, 6)
+        x0 = max(self.width - bar_w - 3 * pad, pad)
         y0 = pad + self.size + pad // 2
         self._panel(d, (x0 - pad, pad // 2, x0 + bar_w + pad,
                         y0 + bar_h + 2 + self.size + pad // 2), pad // 2)

@@ -80,8 +80,9 @@ def test_the_vertical_jet_sends_an_elastic_stress_wave_to_the_bottom(vertical_at
 def test_the_oblique_jet_digs_further_where_it_flows(tmp_path, vertical):
     """From 0.1 s on, the oblique jet's pit reaches further from the axis on the side the
     jet flows to: its half-width asymmetry (R - L)/(R + L) averages above 0.1 (measured 0.23
-    here, 0.38-0.45 at Δx = 5 mm), where the vertical jet's stays within 0.1 of 0. Its
-    depths to either side are much alike with this nozzle, 10 cm up (within 10% at 5 mm;
+    here, 0.38-0.47 at Δx = 5 mm), where the vertical jet's stays within 0.1 of 0. Its
+    depths to either side differ little at this spacing, the jet two particles wide; at the
+    paper's 2.5 mm the flow side is the deeper too (depth asymmetry up to +0.32 by 0.5 s,
     benchmarks/RESULTS_jets.md)."""
     _, pit = _run("configs/jet_oblique.toml", tmp_path)
     late = pit["time_s"] >= 0.1
