@@ -58,6 +58,34 @@ def test_only_a_scene_with_inflows_launches_their_pass(tmp_path):
     assert launched["water_leapfrog"] == steps
 
 
+WATER_KERNELS = {"walls_from_water", "water_shear_stress", "water_rates",
+                 "renormalise_wall_continuity", "water_leapfrog", "advance_inflows"}
+SOIL_KERNELS = {"walls_from_soil", "soil_rates", "soil_leapfrog"}
+
+
+def test_a_soil_scene_launches_no_water_kernel(tmp_path):
+    """The soil collapse: its soil passes once a step, and nothing of the water, the
+    coupling, the inflows or a gate (the soil's walls are sampled, never the water's)."""
+    launched, steps = _launched(tmp_path, ["run.output_interval=0.004"],
+                                config="configs/soil_collapse.toml", dx=0.01, end_time=0.004)
+    assert launched["soil_rates"] == launched["soil_leapfrog"] == steps
+    assert not set(launched) & WATER_KERNELS
+    assert not any(word in k for k in launched
+                   for word in ("water", "coupl", "seep", "inflow", "lift"))
+
+
+def test_a_coupled_scene_launches_both_phases_and_no_inflow(tmp_path):
+    """The erodible dam break with its gate removed: both phases' passes once a step (the
+    coupling lives inside their fused loops), no inflow or gate pass."""
+    launched, steps = _launched(tmp_path, ["run.output_interval=0.004",
+                                           "validation.interfaces.times=[0.004]"],
+                                config="configs/erodible_dam_break.toml", dx=0.04,
+                                end_time=0.004)
+    for name in ("water_rates", "water_leapfrog", "soil_rates", "soil_leapfrog"):
+        assert launched[name] == steps
+    assert not any(word in k for k in launched for word in ("inflow", "lift"))
+
+
 @pytest.mark.parametrize("override, kernel", [
     ("numerics.laminar_viscosity=newtonian_stress", "water_shear_stress"),
     ("numerics.wall_continuity=renormalised", "renormalise_wall_continuity")])
