@@ -421,8 +421,9 @@ def stress_wave(cfg: SceneConfig, run_dir: Path) -> dict | None:
 def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     """validation.scour: the pit's metrics (validation.scour) at every frame, written to
     ``scour.csv``; returns the last frame's, the largest depth reached, when the stress
-    wave's front first reached the bed's bottom in a frame (None if it did not), and with
-    soil-stress probes the wave timed between frames (``stress_wave``)."""
+    wave's front first reached the bed's bottom in a frame (None if it did not), with an
+    inflow the jet's column half-way to the bed against free fall (scour.jet_column), and
+    with soil-stress probes the wave timed between frames (``stress_wave``)."""
     from ..config.loader import inflow_frame
     from .interfaces import SOIL, WATER
     from .scour import jet_column, scour_metrics
