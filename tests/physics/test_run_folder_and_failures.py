@@ -103,13 +103,17 @@ def test_bad_config_fails_before_taichi_starts(tmp_path, cli):
 
 
 def test_interrupted_run_keeps_its_output(tmp_path):
-    """Ctrl-C in the middle of a run: exit 130, summary says so, last state kept."""
+    """Ctrl-C in the middle of a run: exit 130, summary says so, last state kept. The run is
+    made long (100 s simulated) so that it cannot end before the signal arrives: the
+    series rows reach the file in blocks, and a 1.75 s run once finished before its rows
+    were seen."""
     import signal
     import time
 
     out = tmp_path / "stop"
     proc = subprocess.Popen([sys.executable, "-m", "taichi_sph", "run", "configs/dam_break.toml",
-                             "--out", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+                             "--set", "run.end_time=100.0", "--out", str(out), "--quiet"],
+                            stderr=subprocess.PIPE, text=True)
     series = out / "series.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (series.is_file()
