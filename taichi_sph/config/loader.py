@@ -389,7 +389,7 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     _unique([p.name for p in cfg.probes], "probes", source)
     has_water = "water" in phases or bool(cfg.inflows)
     for i, p in enumerate(cfg.probes):
-        if p.quantity == "soil_vertical_stress":
+        if p.reads_soil:
             _require("soil" in phases, f"probes[{i}].quantity", p.quantity,
                      "\"pressure\" or \"wall_force\": the scene has no soil", source)
             _require(p.extent == (0.0, 0.0), f"probes[{i}].extent", list(p.extent),
@@ -485,7 +485,7 @@ def _check_validation(cfg: SceneConfig, source) -> None:
     from ..validation.reference import reference_path  # no taichi there either
 
     v = cfg.validation
-    probe_names = [p.name for p in cfg.probes if p.quantity != "soil_vertical_stress"]
+    probe_names = [p.name for p in cfg.probes if not p.reads_soil]
     if v.probes:
         _require(v.reference_height > 0, "validation.reference_height", v.reference_height,
                  "the normalisation height H > 0 in m when probes are compared", source)

@@ -337,11 +337,16 @@ class ProbeConfig:
         "sparse to fit a plane it falls back to shepard)", "shepard")
 
     @property
+    def reads_soil(self) -> bool:
+        """True for a soil-stress probe; the others read the water (or a wall's force on
+        it)."""
+        return self.quantity == "soil_vertical_stress"
+
+    @property
     def column(self) -> str:
         """Its column in probes.csv: NAME_p_Pa (water pressure, a wall's force per length)
         or NAME_sigma_yy_Pa (the soil's vertical stress)."""
-        return f"{self.name}_sigma_yy_Pa" if self.quantity == "soil_vertical_stress" \
-            else f"{self.name}_p_Pa"
+        return f"{self.name}_sigma_yy_Pa" if self.reads_soil else f"{self.name}_p_Pa"
 
     def points(self) -> list[tuple[float, float]]:
         """The points the probe samples: its position, or the centres of `samples` equal

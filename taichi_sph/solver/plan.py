@@ -166,12 +166,12 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                            + "stability checks"))
     if has_probes:
         reads = []
-        if any(p.quantity != "soil_vertical_stress" for p in cfg.probes):
+        if any(not p.reads_soil for p in cfg.probes):
             reads.append("water pressure at the probe points, a Shepard average or a linear "
                          "fit (a sensor of finite size: the mean over points across its "
                          "face), or the wall's force on the water per length of a face "
                          "(wall_force)")
-        if any(p.quantity == "soil_vertical_stress" for p in cfg.probes):
+        if any(p.reads_soil for p in cfg.probes):
             reads.append("the soil's vertical stress at its probe points, a Shepard average")
         passes.append(Pass("probes", "; ".join(reads)))
     return Plan(has_water=has_water, has_soil=has_soil, coupled=coupled,

@@ -349,6 +349,17 @@ def profile_rmse(x_bins, z_bins, x_ref, y_ref) -> dict:
     return out
 
 
+def jet_axis(cfg: SceneConfig, level: float) -> tuple[tuple[float, float], float, float]:
+    """The first inflow's axis down to the height ``level``: its unit direction, the
+    distance along it from the exit (0 for a level jet), and gravity's component along it."""
+    from ..config.loader import inflow_frame
+    f = cfg.inflows[0]
+    (ux, uy), _ = inflow_frame(f)
+    along = (level - f.position[1]) / uy if abs(uy) > 1e-12 else 0.0
+    g_along = cfg.numerics.gravity[0] * ux + cfg.numerics.gravity[1] * uy
+    return (ux, uy), along, g_along
+
+
 def scour_axis(cfg: SceneConfig) -> tuple[float, float]:
     """(bed level, the jet axis's x there): validation.scour's, or from the soil's top and
     the first inflow's exit and direction."""
@@ -356,11 +367,8 @@ def scour_axis(cfg: SceneConfig) -> tuple[float, float]:
     top = sc.bed_top or max(b.max[1] for b in cfg.bodies if b.phase == "soil")
     if sc.axis_x:
         return top, sc.axis_x
-    from ..config.loader import inflow_frame
-    f = cfg.inflows[0]
-    (ux, uy), _ = inflow_frame(f)
-    along = (top - f.position[1]) / uy if abs(uy) > 1e-12 else 0.0
-    return top, f.position[0] + along * ux
+    (ux, _), along, _ = jet_axis(cfg, top)
+    return top, cfg.inflows[0].position[0] + along * ux
 
 
 SCOUR_COLUMNS = ("max_depth_m", "left_depth_m", "right_depth_m", "width_m", "left_width_m",
@@ -373,15 +381,13 @@ def jet_reaches_bed_s(cfg: SceneConfig, bed_top: float, above: float = 0.0) -> f
     """When the first inflow's front, leaving its exit at t = 0 at its speed U, comes to
     ``above`` (m) over the bed's level along its axis, under gravity's component along it,
     g_a: d = U t + ½ g_a t², t = 2d / (U + sqrt(U² + 2 g_a d))."""
-    from ..config.loader import inflow_frame
     f = cfg.inflows[0]
-    (ux, uy), _ = inflow_frame(f)
-    d = max((bed_top + above - f.position[1]) / uy, 0.0) if abs(uy) > 1e-12 else 0.0
-    g_along = cfg.numerics.gravity[0] * ux + cfg.numerics.gravity[1] * uy
+    _, along, g_along = jet_axis(cfg, bed_top + above)
+    d = max(along, 0.0)
     return 2.0 * d / (f.speed + math.sqrt(max(f.speed ** 2 + 2.0 * g_along * d, 0.0)))
 
 
-def stress_wave(cfg: SceneConfig, run_dir: Path) -> dict | None:
+def stress_wave(cfg: SceneConfig, run_dir: Path, data=None) -> dict | None:
     """The stress wave timed by the soil-stress probes (probes.csv, every probe_interval):
     when each probe's σ_yy first departs from its geostatic start by
     validation.scour.stress_fraction (scour.stress_arrivals), against the elastic P wave's
@@ -390,13 +396,15 @@ def stress_wave(cfg: SceneConfig, run_dir: Path) -> dict | None:
     it reaches the bed's level, is given too; ``jet_reaches_bed_s``), r the probe's distance
     from where the axis meets the bed and c_p = sqrt((K + 4G/3)/ρ); the speed the arrivals
     imply, free of when the wave starts (scour.wave_speed); and the arrival at the bed's
-    bottom (the deepest probe's, if within 2Δx of it). None without such probes."""
+    bottom (the deepest probe's, if within 2Δx of it). None without such probes.
+    ``data``: probes.csv already read (read_csv), else it is read here."""
     from ..scene.derived import soil_constants
     from .scour import stress_arrivals, wave_speed
-    probes = [p for p in cfg.probes if p.quantity == "soil_vertical_stress"]
-    if not probes or not (run_dir / "probes.csv").exists():
+    probes = [p for p in cfg.probes if p.reads_soil]
+    if not probes or (data is None and not (run_dir / "probes.csv").exists()):
         return None
-    data = read_csv(run_dir / "probes.csv")
+    if data is None:
+        data = read_csv(run_dir / "probes.csv")
     top, axis = scour_axis(cfg)
     arrivals = stress_arrivals(data["time_s"], np.column_stack([data[p.column] for p in probes]),
                                cfg.validation.scour.stress_fraction)
@@ -424,7 +432,6 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     wave's front first reached the bed's bottom in a frame (None if it did not), with an
     inflow the jet's column half-way to the bed against free fall (scour.jet_column), and
     with soil-stress probes the wave timed between frames (``stress_wave``)."""
-    from ..config.loader import inflow_frame
     from .interfaces import SOIL, WATER
     from .scour import jet_column, scour_metrics
 
@@ -433,9 +440,7 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     # the jet's column half-way from the exit to the bed (its first inflow's)
     jet = cfg.inflows[0] if cfg.inflows else None
     if jet is not None:
-        direction = inflow_frame(jet)[0]
-        to_bed = (top - jet.position[1]) / direction[1] if abs(direction[1]) > 1e-12 else 0.0
-        g_along = float(np.dot(cfg.numerics.gravity, direction))
+        direction, to_bed, g_along = jet_axis(cfg, top)
         expected_speed = math.sqrt(jet.speed ** 2 + g_along * to_bed)   # free fall to d/2
 
     bottom = min(b.min[1] for b in cfg.bodies if b.phase == "soil")
@@ -564,13 +569,12 @@ def write_plots(cfg: SceneConfig, run_dir: str | Path) -> list[Path]:
     if v.scour is not None and (run_dir / "scour.csv").exists():
         written.append(plots.plot_scour(run_dir / "scour.png", read_csv(run_dir / "scour.csv"),
                                         f"{cfg.case.name}: the pit, {label}"))
-        wave = stress_wave(cfg, run_dir)
-        if wave is not None:
-            data = read_csv(run_dir / "probes.csv")
+        if any(p.reads_soil for p in cfg.probes) and (run_dir / "probes.csv").exists():
+            data = read_csv(run_dir / "probes.csv")           # read once for both
+            wave = stress_wave(cfg, run_dir, data)
             written.append(plots.plot_stress_wave(
                 run_dir / "stress_wave.png", data["time_s"],
-                {p.name: data[p.column] for p in cfg.probes
-                 if p.quantity == "soil_vertical_stress"},
+                {p.name: data[p.column] for p in cfg.probes if p.reads_soil},
                 wave, f"{cfg.case.name}: the stress wave under the jet, {label}"))
     if v.darcy is not None:
         soil = cfg.materials.soil
