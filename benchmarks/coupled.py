@@ -29,7 +29,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -38,6 +37,7 @@ from runs import merge_rows, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.validation import plots  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402
+from taichi_sph.validation.interfaces import profile_change  # noqa: E402
 
 DAM, LAYER = "configs/erodible_dam_break.toml", "configs/checks/saturated_layer.toml"
 GATE, DARCY = "configs/erodible_dam_break_lifted_gate.toml", "configs/checks/darcy_column.toml"
@@ -68,17 +68,9 @@ def _profiles(row):
 
 def interface_changes(coarse, fine):
     """RMS over x in COMPARED_X of each interface's change from one resolution to the next,
-    per time (the finer profile interpolated to the coarser's bins), m."""
+    per time (validation.interfaces.profile_change), m."""
     a, b = _profiles(coarse), _profiles(fine)
-    out = {}
-    for t in a:
-        out[str(t)] = {}
-        for z in ("z1", "z2", "z3"):
-            zb = np.interp(a[t]["x"], b[t]["x"], b[t][z])
-            keep = (np.isfinite(a[t][z]) & np.isfinite(zb) & (a[t]["x"] >= COMPARED_X[0])
-                    & (a[t]["x"] <= COMPARED_X[1]))
-            out[str(t)][z] = float(np.sqrt(np.mean((a[t][z][keep] - zb[keep]) ** 2)))
-    return out
+    return {str(t): profile_change(a[t], b[t], COMPARED_X) for t in a}
 
 
 def write_table(rows, path: Path, command: str):

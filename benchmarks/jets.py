@@ -33,7 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import run_row  # noqa: E402
+from runs import calibration_line, run_row  # noqa: E402
 
 CASES = [("jet_vertical dx=10mm", "configs/jet_vertical.toml", ["numerics.dx=0.01"]),
          ("jet_vertical dx=5mm (the paper's)", "configs/jet_vertical.toml", []),
@@ -42,7 +42,7 @@ CASES = [("jet_vertical dx=10mm", "configs/jet_vertical.toml", ["numerics.dx=0.0
          ("jet_oblique_low_nozzle dx=5mm", "configs/jet_oblique_low_nozzle.toml",
           ["numerics.dx=0.005"])]
 # The machine's speed on the day: the water dam break at H/Δx = 20, whose row in
-# benchmarks/RESULTS.md (results_water.json) was measured on an earlier day.
+# benchmarks/RESULTS_water.md (results_water.json) was measured on an earlier day.
 CALIBRATION = ("dam_break H/dx=20", "configs/dam_break.toml",
                ["numerics.dx=0.03", "run.output_interval=0.25"])
 
@@ -52,23 +52,6 @@ ASYMMETRY_TIMES = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
 
 def _ms(value) -> str:
     return f"{value * 1e3:.1f}" if value is not None else "–"
-
-
-def _calibration_line(calibration) -> list[str]:
-    """How fast this machine ran the water dam break at H/Δx = 20 beside the jets, against
-    the row in results_water.json."""
-    if not calibration:
-        return []
-    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
-    ref = next((r for r in water if r["case"] == calibration["case"]), None)
-    if ref is None:
-        return []
-    return ["", f"The machine on the day: the water dam break at H/Δx = 20 ran "
-            f"{calibration['steps']} steps in {calibration['run_s']:.1f} s here "
-            f"({calibration['particle_steps_per_s'] / 1e6:.2f} M p-steps/s), against "
-            f"{ref['run_s']:.1f} s ({ref['particle_steps_per_s'] / 1e6:.2f} M) in "
-            "benchmarks/RESULTS.md: divide this table's times by "
-            f"{calibration['run_s'] / ref['run_s']:.2f} to compare them with the other tables."]
 
 
 def write_table(rows, path: Path, command: str, calibration=None):
@@ -81,7 +64,7 @@ def write_table(rows, path: Path, command: str, calibration=None):
              "thrown over the box's walls. Count: the water's and the soil's counts equal "
              "their start plus injected minus removed at every series row (every 2 ms). "
              "The nozzles are 10 cm above the bed (5 jet widths); the low-nozzle row, 5 cm."]
-    lines += _calibration_line(calibration)
+    lines += calibration_line(calibration)
     lines += ["",
              "| case | most water / soil at the start | steps | run s | M p-steps/s | injected / removed "
              "(water, soil) | count adds up | pit depth left / right, mm | half-width left / "

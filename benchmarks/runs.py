@@ -4,6 +4,7 @@ unstable is a row of its own (its summary says so), not the end of the benchmark
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -42,6 +43,29 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     return cfg, row
 
 
+def run_process(config: str | Path, overrides: list[str], out: Path,
+                timeout: float | None = None) -> tuple[dict, float, str]:
+    """``taichi-sph run CONFIG --set ... --out OUT --quiet`` in a child process, so that its
+    compile time and peak memory are its own; returns its summary.json, the child's wall
+    time and its output (also kept as OUT/run.log). A run that goes unstable has a summary
+    too; a child that writes none (a crash, a bad config) is an error with its output.
+    ``timeout``: seconds before the child is killed (subprocess.TimeoutExpired)."""
+    cmd = [sys.executable, "-m", "taichi_sph", "run", str(config), "--out", str(out), "--quiet"]
+    for o in overrides:
+        cmd += ["--set", o]
+    (out / "summary.json").unlink(missing_ok=True)       # never read a stale one back
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    wall = time.perf_counter() - start
+    log = proc.stdout + proc.stderr
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "run.log").write_text(log)
+    if not (out / "summary.json").exists():
+        raise RuntimeError(f"{config} {overrides}: no summary.json (exit {proc.returncode})\n"
+                           f"{log[-2000:]}")
+    return json.loads((out / "summary.json").read_text()), wall, log
+
+
 def merge_rows(results: Path, fresh: list[dict], order: list[str]) -> list[dict]:
     """``--only``: the rows of ``results`` (a results JSON) with ``fresh`` in place of, or
     beside, the rows of the same case, in the benchmark's ``order`` of cases; written back."""
@@ -51,3 +75,26 @@ def merge_rows(results: Path, fresh: list[dict], order: list[str]) -> list[dict]
                   if r["case"] in order else len(order))
     results.write_text(json.dumps(rows, indent=2, default=float))
     return rows
+
+
+# The machine's speed on the day is read off the water dam break at H/Δx = 20, which every
+# results file's day can run beside its own cases: this is its row in results_water.json.
+CALIBRATION_CASE = "dam_break H/dx=20"
+
+
+def calibration_line(calibration: dict | None) -> list[str]:
+    """How fast this machine ran the water dam break at H/Δx = 20 (``calibration``: a row
+    with steps, run_s and particle_steps_per_s) against its row in results_water.json: the
+    factor that puts a table measured on a slower or faster day beside the others."""
+    if not calibration:
+        return []
+    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
+    ref = next((r for r in water if r["case"] == CALIBRATION_CASE), None)
+    if ref is None:
+        return []
+    return ["", f"The machine on the day: the water dam break at H/Δx = 20 ran "
+            f"{calibration['steps']} steps in {calibration['run_s']:.1f} s here "
+            f"({calibration['particle_steps_per_s'] / 1e6:.2f} M p-steps/s), against "
+            f"{ref['run_s']:.1f} s ({ref['particle_steps_per_s'] / 1e6:.2f} M) in "
+            "benchmarks/RESULTS_water.md: divide this table's times by "
+            f"{calibration['run_s'] / ref['run_s']:.2f} to compare them with that table."]

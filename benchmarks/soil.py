@@ -115,7 +115,7 @@ def write_table(rows, path: Path, command: str):
              f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. Wall time of "
              "the stepping loop; compile time (first step included) apart. Particle-steps/s "
              "count soil particles only (walls are extra work). The water's table is "
-             "RESULTS.md.", "",
+             "RESULTS_water.md.", "",
              "## Run time against error: soil collapse (paper 3.2) against Bui et al. 2008", "",
              "Final state at t = 1 s. Surface: RMSE (E34) of the height at Bui's 23 points. "
              "Run-out: the x left of which 95% (99%) of the soil lies, against the same "

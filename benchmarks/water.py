@@ -1,4 +1,4 @@
-"""Run time against error for the water solver: the benchmark behind benchmarks/RESULTS.md.
+"""Run time against error for the water solver: the benchmark behind benchmarks/RESULTS_water.md.
 
 Runs, each as ``taichi-sph`` would (a run folder per case under benchmarks/out/, ignored by
 git), and tables wall time, particle-steps per second and the error against the reference:
@@ -22,12 +22,12 @@ git), and tables wall time, particle-steps per second and the error against the 
     python benchmarks/water.py            # everything (about 50 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40, default walls only (about 2 min),
                                           # written under benchmarks/out/
-    python benchmarks/water.py --table-only   # rewrite RESULTS.md from the last results
+    python benchmarks/water.py --table-only   # rewrite RESULTS_water.md from the last results
     python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
                                                        # the text, keep the others
 
-Writes benchmarks/RESULTS.md (committed) and benchmarks/results_water.json; --quick writes
-benchmarks/out/RESULTS_quick.md and results_water_quick.json instead, so that a quick check
+Writes benchmarks/RESULTS_water.md (committed) and benchmarks/results_water.json; --quick writes
+benchmarks/out/RESULTS_water_quick.md and results_water_quick.json instead, so that a quick check
 leaves the committed table whole.
 """
 from __future__ import annotations
@@ -308,7 +308,7 @@ def wall_points_figure(rows, path: Path, n: int = 80) -> Path | None:
 
 
 def write_table(rows, path: Path, command: str):
-    lines = ["# Benchmark results", "",
+    lines = ["# Benchmark results: water", "",
              f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
              f"{len(__import__('os').sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. "
              "Wall time of the stepping loop; compile time (first step included) apart. "
@@ -405,14 +405,14 @@ def main():
     ap.add_argument("--quick", action="store_true",
                     help="H/Δx = 20 and 40, default walls only; written under benchmarks/out/")
     ap.add_argument("--table-only", action="store_true",
-                    help="rewrite RESULTS.md from results_water.json without running")
+                    help="rewrite RESULTS_water.md from results_water.json without running")
     ap.add_argument("--only", metavar="TEXT",
                     help="run only the cases whose name contains TEXT, replacing or adding "
                          "their rows in results_water.json and keeping the others")
     args = ap.parse_args()
     where = OUT if args.quick else ROOT / "benchmarks"
     results = where / ("results_water_quick.json" if args.quick else "results_water.json")
-    table = where / ("RESULTS_quick.md" if args.quick else "RESULTS.md")
+    table = where / ("RESULTS_water_quick.md" if args.quick else "RESULTS_water.md")
     command = "python benchmarks/water.py" + (" --quick" if args.quick else "")
     where.mkdir(parents=True, exist_ok=True)
     if args.table_only:

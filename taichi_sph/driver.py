@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import platform
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -218,8 +219,15 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                                  / run_s if run_s > 0 else None),
         "mean_dt_s": sim.time / sim.steps if sim.steps else None,
         "frames": folder.frame_count, "backend": run_info["backend"],
-        "taichi_version": backend["taichi_version"], "metrics": {},
+        "taichi_version": backend["taichi_version"],
+        "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
     }
+    if isinstance(failure, InstabilityError):      # where, when and why, for a script to read
+        summary["instability"] = {
+            "step": failure.step, "time_s": failure.time, "phase": failure.phase,
+            "particle": failure.particle, "reason": failure.reason,
+            "position_m": [float(c) for c in failure.position],
+            "velocity_m_s": [float(c) for c in failure.velocity]}
     if video_info is not None:
         summary["video"] = video_info
     if kernel_profiler:
@@ -291,6 +299,17 @@ def _particle_frame(states: dict[str, dict]):
                             for p in per])
     arrays["phase_code"] = codes
     return codes, arrays
+
+
+def _peak_memory_mib() -> float | None:
+    """The process's peak resident memory so far, MiB (host memory: on a GPU the fields
+    live in the device's); one run per process (``taichi-sph run``) makes it the run's."""
+    try:
+        import resource
+    except ImportError:                 # not on Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1024 * 1024 if sys.platform == "darwin" else 1024)   # bytes on macOS
 
 
 def _cpu_count() -> int:

@@ -293,6 +293,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
              n.shifting_anti_clustering, "R in [0, 1] (Sun et al. 2017: 0.2)", source)
     _require(math.hypot(*n.gravity) < 1e3, "numerics.gravity", n.gravity,
              "a body force below 1000 m/s²", source)
+    _require(0 <= n.initial_jitter < 0.5, "numerics.initial_jitter", n.initial_jitter,
+             "a fraction of Δx in [0, 0.5) (a particle stays in its lattice cell)", source)
 
     w = cfg.materials.water
     phases = {b.phase for b in cfg.bodies}

@@ -108,7 +108,7 @@ class NumericsConfig:
         "changes) or ghost_position (around the ghost itself, as E30 writes it, with the "
         "normal of wall_normal: a sliding slab loses 17% of its speed in 0.3 s and the dam "
         "break's P1 plateau scatters over 47–121% with the time step at H/Δx = 40); see "
-        "benchmarks/RESULTS.md",
+        "benchmarks/RESULTS_water.md",
         "mirror_point")
     wall_normal: WallNormal = doc(
         "the normal n about which a ghost mirrors the water's velocity (free slip), for "
@@ -131,7 +131,7 @@ class NumericsConfig:
         "≥ 0: walls push and never pull, which lets the wall's continuity term stretch water "
         "it does not hold: the dam break's energy rises between samples by up to 1.1e-3 E0 "
         "at H/Δx = 20, and with ghosts at their own position by 1e-4 E0 at the first "
-        "reflection off the back wall); see benchmarks/RESULTS.md", "hold_off_face")
+        "reflection off the back wall); see benchmarks/RESULTS_water.md", "hold_off_face")
     wall_density_diffusion: bool = doc(
         "let the δ-SPH term (E12–E13) act between water and ghosts too, as between the water "
         "and its mirror images of Marrone et al. 2011 (the ghost's ρ carries the Adami "
@@ -149,21 +149,21 @@ class NumericsConfig:
         "+28%); renormalised, beside particle shifting with R = 0, the plateau reads −5…+8% "
         "at H/Δx = 20–80 and the first peak 13–26% short. Use it with particle_shifting: "
         "without, the dam break's right corner lets a particle into the floor at "
-        "t = 1.1–1.4 s. A study option: see benchmarks/RESULTS.md", "standard")
+        "t = 1.1–1.4 s. A study option: see benchmarks/RESULTS_water.md", "standard")
     particle_shifting: ParticleShifting = doc(
         "particle shifting: none (the paper's δ-SPH) or sun2017 (the PST of Sun et al. 2017's "
         "δ+-SPH: each step the water moves down its concentration gradient by 4 h U_max dt "
         "Σ_j [1 + 0.2 (W_ij/W(Δx))^4] ∇W_ij V_j, ghosts included, tangentially only near a "
         "free surface; velocity and density are not changed). Without it the column of water "
         "next to a wall under a turning flow drifts off the ghost lattice and reads high (the "
-        "dam break's P1 plateau +28%); see benchmarks/RESULTS.md", "none")
+        "dam break's P1 plateau +28%); see benchmarks/RESULTS_water.md", "none")
     shifting_coefficient: float = doc(
         "A of the particle shift δr = -A h U_max dt Σ[...] (Sun et al. 2017's CFL·Ma·(2h)² "
         "is A = 4); with particle_shifting only", 4.0)
     shifting_anti_clustering: float = doc(
         "R of the shift's anti-clustering factor 1 + R (W_ij/W(Δx))^4 (Sun et al. 2017: 0.2; "
         "0 leaves the plain concentration gradient, with which the dam break's energy never "
-        "rises: benchmarks/RESULTS.md); with particle_shifting only", 0.2)
+        "rises: benchmarks/RESULTS_water.md); with particle_shifting only", 0.2)
     laminar_viscosity: LaminarViscosity = doc(
         "laminar viscosity of E10–E11: morris1997 (Morris et al. 1997's pairwise form of "
         "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "
@@ -195,6 +195,12 @@ class NumericsConfig:
         "at rest for k = 5e-4 m/s (0.2% of sqrt(gH)) but not for 5e-3 (4.9%) or more. With "
         "water_pressure it stays at rest whatever k (0.17%); benchmarks/RESULTS_coupled.md",
         "water_pressure")
+    initial_jitter: float = doc(
+        "a perturbed start: every body particle moved at random, uniformly within ±J·Δx "
+        "along each axis, before its hydrostatic or geostatic state is computed at the moved "
+        "position (0: the regular lattice). For stress tests: benchmarks/STABILITY.md", 0.0)
+    jitter_seed: int = doc("seed of initial_jitter's random numbers (the same seed, the "
+                           "same start)", 0)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -10,7 +10,7 @@ write the factor as CFL·Ma·(2h)², which is 4 h U_max dt for dt = CFL h / c0 a
 Ma = U_max / c0. The sum runs over water and ghosts, so that a wall counts as full and the
 water next to it is spread as evenly as inside. Shifting moves particles without work: with
 R = 0.2 the dam break's energy rises by up to 3e-5 E0 between samples early in the
-collapse; with R = 0 it never rises (benchmarks/RESULTS.md).
+collapse; with R = 0 it never rises (benchmarks/RESULTS_water.md).
 
 Near a free surface the sum would push particles out of the water, so only the tangential
 part of δr is kept there. The surface is found from the renormalisation matrix

@@ -132,10 +132,22 @@ class Scene:
                 "walls": int(self.wall_x.shape[0])}
 
 
+def _body_lattice(cfg: SceneConfig, index: int) -> tuple[np.ndarray, float]:
+    """Body ``index``'s lattice and each particle's area; with numerics.initial_jitter J,
+    every point moved uniformly within ±J·Δx along each axis (a seed per body, so one body's
+    start does not depend on the others')."""
+    body, n = cfg.bodies[index], cfg.numerics
+    x, area = fill_box(body.min, body.max, n.dx)
+    if n.initial_jitter > 0:
+        rng = np.random.default_rng([n.jitter_seed, index])
+        x = x + rng.uniform(-n.initial_jitter, n.initial_jitter, x.shape) * n.dx
+    return x, area
+
+
 def _water_block(cfg: SceneConfig, index: int, c0: float) -> ParticleArrays:
     body = cfg.bodies[index]
     water = cfg.materials.water
-    x, area = fill_box(body.min, body.max, cfg.numerics.dx)
+    x, area = _body_lattice(cfg, index)
     n = x.shape[0]
     g = derived.gravity_magnitude(cfg)
     if body.hydrostatic:
@@ -191,7 +203,7 @@ def water_overburden(cfg: SceneConfig, body) -> np.ndarray:
 def _soil_block(cfg: SceneConfig, index: int, k0: float) -> SoilArrays:
     body = cfg.bodies[index]
     soil = cfg.materials.soil
-    x, area = fill_box(body.min, body.max, cfg.numerics.dx)
+    x, area = _body_lattice(cfg, index)
     n = x.shape[0]
     sigma = np.zeros((n, 2, 2))
     sigma_zz = np.zeros(n)

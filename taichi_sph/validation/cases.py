@@ -62,13 +62,23 @@ def _front(cfg: SceneConfig, run_dir: Path):
     return T[keep], Z[keep]
 
 
+def phase_codes(frame) -> np.ndarray:
+    """A frame's phase code per particle (interfaces.WATER, SOIL): a coupled scene's frame
+    holds the codes, a single phase's frame the phase's name."""
+    from .interfaces import SOIL, WATER
+    phase, n = np.asarray(frame["phase"]), frame["x"].shape[0]
+    if phase.ndim == 0:
+        return np.full(n, WATER if str(phase) == "water" else SOIL, np.int8)
+    return phase
+
+
 def _phase_frame(run_dir: Path, phase: str) -> dict[str, np.ndarray]:
     """The last frame's arrays of one phase (a coupled scene's frame holds both)."""
     frame = last_frame(run_dir)
     if frame["phase"].ndim == 0:
         return frame
     from .interfaces import SOIL, WATER
-    mine = frame["phase"] == (WATER if phase == "water" else SOIL)
+    mine = phase_codes(frame) == (WATER if phase == "water" else SOIL)
     return {k: (v[mine] if np.ndim(v) and v.shape[0] == mine.shape[0] else v)
             for k, v in frame.items()}
 
@@ -100,24 +110,30 @@ def _hydrostatic(cfg: SceneConfig, run_dir: Path) -> dict:
         bottom = y0
     else:
         bottom = float(np.min(x[:, 1])) - 0.5 * dx
-    depth_below_top = bottom + hc.depth - x[:, 1]
+    out.update(layer_pressure_errors(x, p, bottom, hc.depth, dx, hc.skip_top_layers, rho0, g))
+    return out
+
+
+def layer_pressure_errors(x: np.ndarray, p: np.ndarray, bottom: float, depth: float, dx: float,
+                          skip_top_layers: int, rho0: float, g: float) -> dict:
+    """Still water of ``depth`` above ``bottom``: each layer's (Δx thick, below the top
+    ``skip_top_layers``) mean pressure against ρ0 g (depth below the top), as the largest
+    and the mean relative error, and each particle's error as an RMS over ρ0 g depth."""
+    depth_below_top = bottom + depth - x[:, 1]
     layer = np.floor(depth_below_top / dx).astype(int)
-    errors, depths = [], []
-    for k in range(hc.skip_top_layers, int(np.max(layer)) + 1):
+    errors = []
+    for k in range(skip_top_layers, int(np.max(layer)) + 1):
         sel = layer == k
         if not np.any(sel):
             continue
-        depth = float(np.mean(depth_below_top[sel]))
-        expected = rho0 * g * depth
+        expected = rho0 * g * float(np.mean(depth_below_top[sel]))
         errors.append(abs(float(np.mean(p[sel])) - expected) / expected)
-        depths.append(depth)
-    below = layer >= hc.skip_top_layers
-    particle_error = np.abs(p[below] - rho0 * g * depth_below_top[below]) / (rho0 * g * hc.depth)
-    out.update({"layer_pressure_max_rel_error": float(max(errors)),
-                "layer_pressure_mean_rel_error": float(np.mean(errors)),
-                "particle_pressure_rms_error_over_rho_g_H": float(np.sqrt(np.mean(particle_error ** 2))),
-                "layers_compared": len(errors)})
-    return out
+    below = layer >= skip_top_layers
+    particle_error = np.abs(p[below] - rho0 * g * depth_below_top[below]) / (rho0 * g * depth)
+    return {"layer_pressure_max_rel_error": float(max(errors)),
+            "layer_pressure_mean_rel_error": float(np.mean(errors)),
+            "particle_pressure_rms_error_over_rho_g_H": float(np.sqrt(np.mean(particle_error ** 2))),
+            "layers_compared": len(errors)}
 
 
 def _geostatic(cfg: SceneConfig, run_dir: Path) -> dict:

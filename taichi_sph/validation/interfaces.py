@@ -110,3 +110,20 @@ def interpolate_profile(x_query: np.ndarray, centres: np.ndarray, heights: np.nd
     h_hi = padded[np.clip(lo + 1, -1, heights.size)]
     value = np.where(on_centre, h_lo, (1.0 - frac) * h_lo + frac * h_hi)
     return np.where(np.isnan(h_lo) | (~on_centre & np.isnan(h_hi)), np.nan, value)
+
+
+def profile_change(coarse: dict, fine: dict, x_range: tuple[float, float]) -> dict[str, float]:
+    """RMS over ``x_range`` of each interface's change from one run's profiles to another's
+    ({"x", "z1", "z2", "z3"} at one time, as cases.read_interfaces gives them), m: the finer
+    profile interpolated linearly to the coarser's bins, and only bins where both carry a
+    height counted (NaN where none does). How far a resolution is from the finest, where no
+    measured profile exists (the erodible dam break)."""
+    x = np.asarray(coarse["x"])
+    inside = (x >= x_range[0]) & (x <= x_range[1])
+    out = {}
+    for z in ("z1", "z2", "z3"):
+        fine_at = np.interp(x, fine["x"], fine[z], left=np.nan, right=np.nan)
+        keep = inside & np.isfinite(coarse[z]) & np.isfinite(fine_at)
+        out[z] = (float(np.sqrt(np.mean((np.asarray(coarse[z])[keep] - fine_at[keep]) ** 2)))
+                  if keep.any() else float("nan"))
+    return out

@@ -74,3 +74,19 @@ def test_a_lone_dip_is_lifted_and_a_wider_hollow_kept():
     assert out[11] == 0.0                                     # a neighbour undefined
     assert np.isnan(out[0]) and np.isnan(out[10])
     assert np.array_equal(np.delete(out, 3), np.delete(z, 3), equal_nan=True)
+
+
+def test_profile_change_is_the_rms_difference_over_the_range_where_both_have_heights():
+    from taichi_sph.validation.interfaces import profile_change
+    x_coarse = np.arange(0.05, 1.0, 0.1)                  # bins 0.1 wide
+    x_fine = np.arange(0.025, 1.0, 0.05)                  # bins 0.05 wide
+    coarse = {"x": x_coarse, "z1": 0.3 + 0.0 * x_coarse, "z2": 0.1 + 0.0 * x_coarse,
+              "z3": np.where(x_coarse < 0.5, 0.05, np.nan)}
+    fine = {"x": x_fine, "z1": 0.3 + 0.01 * np.sign(x_fine - 0.5), "z2": 0.1 + 0.0 * x_fine,
+            "z3": np.full_like(x_fine, np.nan)}
+    change = profile_change(coarse, fine, (0.2, 0.8))
+    assert change["z1"] == pytest.approx(0.01)           # 1 cm either side of the middle
+    assert change["z2"] == 0.0
+    assert np.isnan(change["z3"])                          # no bin where both have a height
+    only_left = profile_change(coarse, fine, (0.0, 0.4))
+    assert only_left["z1"] == pytest.approx(0.01)
