@@ -16,8 +16,10 @@ the error against the case's reference:
 Beside the default series: the options that trade speed for accuracy (kernel, precision,
 density diffusion, Courant number) on the dam break and the soil collapse, and the cost of
 skipping: the dam break with a grain of soil in the tank, so that every soil and coupling
-pass runs. A plot per case of each error against run time, log-log, one point per
-resolution (benchmarks/figures/<case>.png): the front a user reads to choose a resolution.
+pass runs; and the time per step of the dam break's water from 10 000 to 1 000 000
+particles. A plot per case of each error against run time, log-log, one point per resolution
+(benchmarks/figures/<case>.png): the front a user reads to choose a resolution. RESULTS.md
+also tables benchmarks/peers.py's comparison with PySPH (results_peers.json) when present.
 
     python benchmarks/run.py              # the full ladders and option series (about 70 min
                                           # on 2026-12-16's slow machine)
@@ -26,6 +28,7 @@ resolution (benchmarks/figures/<case>.png): the front a user reads to choose a r
     python benchmarks/run.py --finest     # the full suite with a finer rung for the soil
                                           # collapse, the erodible dam break and the jets
     python benchmarks/run.py --only soil_collapse   # rerun one case's rows, keep the others
+    python benchmarks/run.py --arch cuda  # every row on the GPU (run.arch)
     python benchmarks/run.py --table-only # rewrite RESULTS.md and the figures from results.json
 
 Writes benchmarks/RESULTS.md and benchmarks/results.json (committed), the figures under
@@ -290,7 +293,7 @@ def run_row(case: Case, series: str, rung: str, overrides: list[str], quick: boo
            "particle_steps_per_s": s["particle_steps_per_s"],
            "peak_memory_MiB": s.get("peak_memory_MiB"), "status": s["status"],
            "message": s.get("message", ""), "metrics": s["metrics"],
-           "run_dir": str(out.relative_to(ROOT)), "errors": {}}
+           "run_dir": str(out.relative_to(ROOT)), "backend": s.get("backend"), "errors": {}}
     if case.name == "erodible_dam_break" and row["status"] == "completed":
         row["profile"] = end_profile(row)
     rate = (row["particle_steps_per_s"] or 0) / 1e6
@@ -409,6 +412,58 @@ def scaling_table(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def peers_table(path: Path) -> list[str]:
+    """benchmarks/peers.py's results: throughput side by side, and the wall time each code
+    needs to reach an error on Buchner's P1."""
+    if not path.exists():
+        return ["## Against PySPH", "", "Not yet measured: `python benchmarks/peers.py` "
+                "(it installs PySPH into an environment of its own) writes "
+                "benchmarks/results_peers.json, which this table reads.", ""]
+    data = json.loads(path.read_text())
+    rows = [r for r in data["rows"] if r.get("particle_steps_per_s")]
+    lines = ["## Against PySPH", "",
+             f"`{data['command']}` on {data['date']}: the paper's dam break in taichi-sph and "
+             "the same scene in PySPH (benchmarks/pysph_dam_break.py: same column, tank, "
+             "spacing, h = 1.2 Δx, cubic spline, 1.75 s), one after the other. Loop s: the "
+             "stepping loop, compiling left out. P1 read the same way in both (the sensor's "
+             "face, running mean over ΔT = 0.1).", "",
+             "| Δx, m | code | fluid / walls | steps | loop s | M fluid p-steps/s | taichi-sph "
+             "÷ PySPH | P1 first peak error | plateau error | P1 RMSE |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    by_dx: dict[float, list[dict]] = {}
+    for r in data["rows"]:
+        by_dx.setdefault(r["dx"], []).append(r)
+    for dx, pair in by_dx.items():
+        ours = next((r for r in pair if r["code"].startswith("taichi")), None)
+        for r in pair:
+            if not r.get("particle_steps_per_s"):
+                lines.append(f"| {dx:g} | {r['code']} | | | | | | {r['status']} | | |")
+                continue
+            ratio = (ours["particle_steps_per_s"] / r["particle_steps_per_s"]
+                     if ours and r is not ours and ours.get("particle_steps_per_s") else None)
+            p1 = r.get("p1") or {}
+            lines.append(f"| {dx:g} | {r['code']} | {r['fluid']} / {r['walls']} | {r['steps']} | "
+                         f"{r['loop_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+                         f"{_f(ratio, '{:.1f}×')} | {_f(p1.get('first_peak_error'), '{:+.0%}')} | "
+                         f"{_f(p1.get('plateau_error'), '{:+.0%}')} | "
+                         f"{_f(p1.get('rmse_window'), '{:.3f}')} |")
+    ours = [r for r in rows if r["code"].startswith("taichi") and r.get("p1")]
+    theirs = [r for r in rows if not r["code"].startswith("taichi") and r.get("p1")]
+    if ours and theirs:
+        lines += ["", "Time to solution: for each PySPH run, the cheapest taichi-sph run whose "
+                  "P1 RMSE is at most PySPH's.", "",
+                  "| PySPH run | its P1 RMSE, loop s | taichi-sph run | its P1 RMSE, loop s | "
+                  "time ratio |", "|---|---|---|---|---|"]
+        for r in theirs:
+            good = [o for o in ours if o["p1"]["rmse_window"] <= r["p1"]["rmse_window"]]
+            best = min(good, key=lambda o: o["loop_s"]) if good else None
+            lines.append(f"| Δx = {r['dx']:g} | {r['p1']['rmse_window']:.3f}, {r['loop_s']:.1f} | "
+                         + (f"Δx = {best['dx']:g} | {best['p1']['rmse_window']:.3f}, "
+                            f"{best['loop_s']:.1f} | {r['loop_s'] / best['loop_s']:.1f}× faster |"
+                            if best else "none as good | | |"))
+    return lines + [""]
+
+
 def figure(case: Case, rows: list[dict], path: Path) -> Path | None:
     """Each error against run time, log-log, a line per series through its resolutions."""
     import matplotlib
@@ -448,11 +503,17 @@ def figure(case: Case, rows: list[dict], path: Path) -> Path | None:
     return path
 
 
+def _arch(rows: list[dict]) -> str:
+    archs = {(r.get("backend") or {}).get("arch", "x64") for r in rows}
+    return ", ".join(sorted("cpu" if a in ("x64", "arm64") else a for a in archs))
+
+
 def write_results(rows: list[dict], table: Path, figures: Path, command: str,
-                  calibration: dict | None) -> None:
+                  calibration: dict | None, date: str) -> None:
+    arch = _arch(rows)
     lines = ["# Benchmark results: the suite", "",
-             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
-             f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32 unless a row "
+             f"Written by `{command}` on {date}, {platform.machine()}, "
+             f"{len(os.sched_getaffinity(0))} cores, taichi 1.7.4 `ti.{arch}`, f32 unless a row "
              "says otherwise. Each row is `taichi-sph run` in a process of its own: run s is "
              "the stepping loop, compile s the first step with its compiles (Taichi's offline "
              "cache may shorten it), peak MiB the process's peak resident memory. "
@@ -461,6 +522,10 @@ def write_results(rows: list[dict], table: Path, figures: Path, command: str,
              f"(`{figures.relative_to(ROOT)}/`). The studies behind each case are in "
              "RESULTS_water.md, RESULTS_soil.md, RESULTS_coupled.md and RESULTS_jets.md."]
     lines += calibration_line(calibration)
+    if "cuda" not in arch:
+        lines += ["", "**On a GPU:** no GPU was available to the session that wrote this table "
+                  "(the device tool lent none), so there is no GPU row. "
+                  "`python benchmarks/run.py --arch cuda` runs the same suite on one."]
     lines.append("")
     for case in CASES:
         mine = [r for r in rows if r["case"] == case.name and r["series"] != GRAIN]
@@ -471,6 +536,7 @@ def write_results(rows: list[dict], table: Path, figures: Path, command: str,
             lines.append("")
     lines += skip_table(rows)
     lines += scaling_table(rows)
+    lines += peers_table(ROOT / "benchmarks" / "results_peers.json")
     table.write_text("\n".join(lines) + "\n", encoding="utf-8")
     for case in CASES:
         figure(case, [r for r in rows if r["case"] == case.name], figures / f"{case.name}.png")
@@ -488,6 +554,8 @@ def main():
                     help="run only this case's rows (repeatable), keeping the others' rows")
     ap.add_argument("--table-only", action="store_true",
                     help="rewrite the table and figures from the results file")
+    ap.add_argument("--arch", choices=("cpu", "cuda", "vulkan"), default="cpu",
+                    help="Taichi backend of every row (run.arch)")
     args = ap.parse_args()
     if args.quick:
         where = _suite_dir(True)
@@ -496,12 +564,14 @@ def main():
         results = ROOT / "benchmarks" / "results.json"
         table, figures = ROOT / "benchmarks" / "RESULTS.md", ROOT / "benchmarks" / "figures"
     where_cmd = "python benchmarks/run.py" + (" --quick" if args.quick else "") + \
-        (" --finest" if args.finest else "")
+        (" --finest" if args.finest else "") + (f" --arch {args.arch}" if args.arch != "cpu" else "")
     old = json.loads(results.read_text()) if results.exists() else {"rows": []}
     if args.table_only:
         rows, calibration, command = old["rows"], old.get("calibration"), old["command"]
+        date = old.get("date", "")
     else:
-        todo = plan(args.quick, args.finest, args.only)
+        todo = [(c, series, rung, o + ([f"run.arch={args.arch}"] if args.arch != "cpu" else []))
+                for c, series, rung, o in plan(args.quick, args.finest, args.only)]
         print(f"{len(todo)} runs", flush=True)
         fresh = [run_row(c, s, rung, o, args.quick) for c, s, rung, o in todo]
         if args.only:      # keep the other cases' rows, in the suite's order
@@ -513,18 +583,19 @@ def main():
             command = old.get("command", where_cmd)
         else:
             rows, command = fresh, where_cmd
+        date = time.strftime("%Y-%m-%d")
         full = (json.loads((ROOT / "benchmarks" / "results.json").read_text())["rows"]
                 if args.quick and (ROOT / "benchmarks" / "results.json").exists() else None)
         evaluate_errors(rows, full)
         calibration = next((r for r in rows if r["case"] == "dam_break" and r["series"] == DEFAULT
                             and r["rung"] == "H/Δx=20"), None)
         results.parent.mkdir(parents=True, exist_ok=True)
-        results.write_text(json.dumps({"command": command, "date": time.strftime("%Y-%m-%d"),
+        results.write_text(json.dumps({"command": command, "date": date,
                                        "machine": {"arch": platform.machine(),
                                                    "cores": len(os.sched_getaffinity(0))},
                                        "calibration": calibration, "rows": rows},
                                       indent=1, default=float))
-    write_results(rows, table, figures, command, calibration)
+    write_results(rows, table, figures, command, calibration, date)
     print(table.read_text())
 
 

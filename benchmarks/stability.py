@@ -111,33 +111,29 @@ def matrix() -> list[Stress]:
                ("numerics.dx=0.05", f"run.end_time={2 * TANK_T!r}",
                 f"run.output_interval={TANK_T / 2!r}", "run.series_interval=0.05"), quick=True),
     ]
-    rows += [
-        Stress("jet_vertical 2× speed (20 m/s)", "violent", "configs/jet_vertical.toml",
-               JET + ("inflows.0.speed=20.0",)),
-        Stress("jet_vertical 5× speed (50 m/s)", "violent", "configs/jet_vertical.toml",
-               JET + ("inflows.0.speed=50.0",)),
-        Stress("jet_vertical 5× speed, first 20 ms (quick)", "violent",
-               "configs/jet_vertical.toml",
-               ("numerics.dx=0.01", "run.end_time=0.02", "run.output_interval=0.01",
-                "inflows.0.speed=50.0"), quick=True),
-        Stress("dam_break column 2× taller (1.2 m × 1.2 m)", "violent", "configs/dam_break.toml",
-               DAM + ("bodies.0.max=[1.2, 1.2]",)),
-        Stress("soil_collapse φ = 1°", "violent", "configs/soil_collapse.toml",
-               SOIL + ("materials.soil.friction_angle=1.0",)),
-        Stress("soil_collapse φ = 45°", "violent", "configs/soil_collapse.toml",
-               SOIL + ("materials.soil.friction_angle=45.0",)),
-        Stress("soil_collapse c = 0 (the paper's)", "violent", "configs/soil_collapse.toml", SOIL),
-        Stress("soil_collapse c = 20 kPa", "violent", "configs/soil_collapse.toml",
-               SOIL + ("materials.soil.cohesion=20000.0",)),
-        Stress("soil_collapse E × 100 (80 MPa)", "violent", "configs/soil_collapse.toml",
-               SOIL + ("materials.soil.youngs_modulus=8.0e7",)),
-        Stress("soil_collapse E / 100 (8 kPa)", "violent", "configs/soil_collapse.toml",
-               SOIL + ("materials.soil.youngs_modulus=8.0e3",)),
-        Stress("soil_collapse E / 100, first 0.2 s (quick)", "violent",
-               "configs/soil_collapse.toml",
-               ("numerics.dx=0.01", "run.end_time=0.2", "run.output_interval=0.1",
-                "materials.soil.youngs_modulus=8.0e3"), quick=True),
-    ]
+    jet, dam, soil = "configs/jet_vertical.toml", "configs/dam_break.toml", \
+        "configs/soil_collapse.toml"
+    violent = [  # name, config, its base, what changes, quick
+        ("jet_vertical 2× speed (20 m/s)", jet, JET, ("inflows.0.speed=20.0",), False),
+        ("jet_vertical 5× speed (50 m/s)", jet, JET, ("inflows.0.speed=50.0",), False),
+        ("jet_vertical 5× speed, first 20 ms (quick)", jet,
+         ("numerics.dx=0.01", "run.end_time=0.02", "run.output_interval=0.01"),
+         ("inflows.0.speed=50.0",), True),
+        ("dam_break column 2× taller (1.2 m × 1.2 m)", dam, DAM, ("bodies.0.max=[1.2, 1.2]",),
+         False),
+        ("soil_collapse φ = 1°", soil, SOIL, ("materials.soil.friction_angle=1.0",), False),
+        ("soil_collapse φ = 45°", soil, SOIL, ("materials.soil.friction_angle=45.0",), False),
+        ("soil_collapse c = 0 (the paper's)", soil, SOIL, (), False),
+        ("soil_collapse c = 20 kPa", soil, SOIL, ("materials.soil.cohesion=20000.0",), False),
+        ("soil_collapse E × 100 (80 MPa)", soil, SOIL, ("materials.soil.youngs_modulus=8.0e7",),
+         False),
+        ("soil_collapse E / 100 (8 kPa)", soil, SOIL, ("materials.soil.youngs_modulus=8.0e3",),
+         False),
+        ("soil_collapse E / 100, first 0.2 s (quick)", soil,
+         ("numerics.dx=0.01", "run.end_time=0.2", "run.output_interval=0.1"),
+         ("materials.soil.youngs_modulus=8.0e3",), True)]
+    rows += [Stress(name, "violent", config, base + change, quick=quick)
+             for name, config, base, change, quick in violent]
     jittered = {"hydrostatic_tank H/dx=20": ("configs/checks/hydrostatic_tank.toml",
                                              ("numerics.dx=0.025", "run.output_interval=1.13")),
                 "dam_break H/dx=20": ("configs/dam_break.toml", DAM),
@@ -232,6 +228,11 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
                    if rise is not None else "no energy record")
         if stress.group == "long":
             out["drift"] = drift(cfg, run_dir)
+            pick = np.unique(np.linspace(0, len(series["time_s"]) - 1, 200).astype(int))
+            e = series["total_J"]
+            out["energy"] = {"time_s": series["time_s"][pick].tolist(),
+                             "change_over_initial": ((e[pick] - e[0]) / abs(e[0])).tolist(),
+                             "max_speed_m_s": speeds[pick].tolist()}
         return {**out, "ok": ok, "why": why}
     if summary["status"] == "unstable":
         inst = summary.get("instability", {})
@@ -339,7 +340,7 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
                          f"{'yes' if r['ok'] else 'NO'} |")
         lines.append("")
         if group == "long":
-            lines += drift_table(mine)
+            lines += drift_table(mine) + ["![drift](figures/stability_long.png)", ""]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
@@ -378,6 +379,43 @@ def drift_table(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def long_figure(rows: list[dict], path: Path) -> Path | None:
+    """The long runs' drift against time: energy change over E0, the largest displacement
+    in Δx, and the layer pressure error."""
+    mine = [r for r in rows if r["group"] == "long" and r.get("drift") and r.get("energy")]
+    if not mine:
+        return None
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    for r in mine:
+        t_end = r["energy"]["time_s"][-1] or 1.0
+        e = r["energy"]
+        axes[0].plot(np.array(e["time_s"]) / t_end, e["change_over_initial"], label=r["name"])
+        d = r["drift"]
+        t = np.array([f["time_s"] for f in d]) / t_end
+        for phase, style in (("water", "-"), ("soil", "--")):
+            key = f"{phase}_max_displacement_dx"
+            if key in d[0]:
+                axes[1].plot(t, [f[key] for f in d], style, label=f"{r['name']}, {phase}")
+        if "layer_pressure_max_rel_error" in d[0]:
+            axes[2].plot(t, [100 * f["layer_pressure_max_rel_error"] for f in d],
+                         label=r["name"])
+    for ax, title in zip(axes, ("(E - E0) / E0", "largest displacement from the start, Δx",
+                                "largest layer pressure error, %")):
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("t / the run's end")
+        ax.grid(True, alpha=0.3)
+    axes[1].legend(fontsize=6)
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--group", action="append", choices=("cfl", "long", "violent", "jitter"),
@@ -398,6 +436,7 @@ def main():
     else:
         rows = old
     write_table(rows, table, "python benchmarks/stability.py")
+    long_figure(rows, ROOT / "benchmarks" / "figures" / "stability_long.png")
     print(table.read_text())
     sys.exit(0 if all(r["ok"] for r in rows) else 1)
 
