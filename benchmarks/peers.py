@@ -108,7 +108,8 @@ def main():
     python = ensure_pysph()
     rows = []
     for dx in args.dx:                      # side by side, one spacing at a time
-        for row in (run_taichi_sph(dx), run_pysph(python, dx, args.threads)):
+        for run in (lambda: run_taichi_sph(dx), lambda: run_pysph(python, dx, args.threads)):
+            row = run()
             rows.append(row)
             rate = (row.get("particle_steps_per_s") or 0) / 1e6
             print(f"{row['code']} dx={dx:g}: {row['status']}, {row.get('loop_s') or 0:.1f} s, "

@@ -79,8 +79,9 @@ class DamBreakLikeTaichiSph(Application):
         return [fluid, boundary]
 
     def post_step(self, solver):
-        if self.loop_start is None:           # the first step carries the compiles
-            self.loop_start, self.first_count = time.perf_counter(), solver.count
+        if self.loop_start is None:           # the first step carries the compiles; the
+            # solver counts a step after its post_step, so the steps timed start at count + 1
+            self.loop_start, self.first_count = time.perf_counter(), solver.count + 1
         fluid = self.particles[0]
         r2 = (fluid.x[:, None] - TANK) ** 2 + (fluid.y[:, None] - P1_Y[None, :]) ** 2
         q = np.sqrt(r2) / self.h

@@ -469,6 +469,7 @@ def figure(case: Case, rows: list[dict], path: Path) -> Path | None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     keys = list(case.error_labels)
     have = [r for r in rows if r["errors"] and r["series"] != GRAIN]
@@ -491,6 +492,10 @@ def figure(case: Case, rows: list[dict], path: Path) -> Path | None:
                                 fontsize=7)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):          # ticks at 1, 2, 5 of each decade
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("run time, s")
         ax.set_title(case.error_labels[key], fontsize=9)
         ax.grid(True, which="both", alpha=0.3)

@@ -17,7 +17,8 @@ Four groups, each row a ``taichi-sph run`` in a process of its own:
 
 A row passes when it either runs to its end with bounded energy (no rise above 5% of its
 initial energy; with an inflow, no particle faster than twice the jet's speed plus free
-fall over the domain), or stops with the instability message (step, time, particle, which
+fall over the domain: the solver stops a run that breaks either, run.max_energy_rise), or
+stops with the instability message (step, time, particle, which
 check) and keeps its last frame at the time it stopped: never a silent NaN, never a hang
 (a run is killed after ``TIMEOUT_S``). tests/stress/test_stability.py asserts it row by
 row (``pytest -m stress``; the rows marked quick run in the default suite).
@@ -82,7 +83,8 @@ SWEPT = {"dam_break": ("configs/dam_break.toml",
                            ("numerics.dx=0.01", "run.end_time=0.5", "run.output_interval=0.1")),
          "erodible_dam_break": ("configs/erodible_dam_break.toml",
                                 ("numerics.dx=0.02", "run.end_time=0.5",
-                                 "run.output_interval=0.1")),
+                                 "run.output_interval=0.1",
+                                 "validation.interfaces.times=[0.25, 0.5]")),
          "jet_vertical": ("configs/jet_vertical.toml",
                           ("numerics.dx=0.01", "run.end_time=0.1", "run.output_interval=0.02"))}
 TANK_T = 4.52          # s: the hydrostatic tank's usual run, t·sqrt(g/H) = 20
@@ -253,13 +255,15 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
 
 def run_stress(stress: Stress, where: Path, timeout: float = TIMEOUT_S) -> dict:
     out = where / _folder(stress.name)
+    wall = None
     try:
         summary, wall, _ = run_process(stress.config, list(stress.overrides), out, timeout)
+        row = judge(stress, out, summary)
     except subprocess.TimeoutExpired:
-        return judge(stress, out, None, hang=True)
-    except RuntimeError:
-        return judge(stress, out, None)
-    row = judge(stress, out, summary)
+        row = judge(stress, out, None, hang=True)
+    except RuntimeError as err:                  # no summary: a crash or a refused config
+        row = judge(stress, out, None)
+        row["message"] = str(err)[-400:]
     row["process_s"], row["run_dir"] = wall, str(out)
     print(f"{stress.name}: {row['status']} at t = {row.get('simulated_s', 0):.4g} s "
           f"({row.get('steps', 0)} steps), {'ok' if row['ok'] else 'NOT OK'}: {row['why']}",

@@ -125,6 +125,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         video_clock = _Every(live.interval)
 
     probe_times: list[float] = []
+    runaway = _Runaway(cfg, plan, sim, phases)
 
     def flush_probes():
         probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
@@ -146,6 +147,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                 live.add(t, phase, arrays)
             if want_series:
                 e = _energy(cfg, plan, states)
+                runaway.check(e["total"], states)
                 series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
                               diagnostics.front_position(states[phases[0]]["x"],
                                                          cfg.numerics.dx),
@@ -240,6 +242,45 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     if failure is not None:
         raise failure
     return RunResult(folder.path, summary)
+
+
+class _Runaway:
+    """A blow-up that no particle check trips, read at every series row: the energy rising
+    above its start by more than run.max_energy_rise of |E0| (a scene without inflow can
+    only lose energy), or, with an inflow, a particle faster than twice the fastest jet plus
+    free fall over the domain. Raises the solver's InstabilityError naming the fastest
+    particle, so the run stops as any unstable run does."""
+
+    def __init__(self, cfg: SceneConfig, plan, sim, phases: list[str]):
+        self.sim, self.phases = sim, phases
+        self.fraction = cfg.run.max_energy_rise
+        self.start = None
+        self.speed_limit = None
+        if cfg.inflows:
+            g = math.hypot(*cfg.numerics.gravity)
+            fall = math.sqrt(2.0 * g * (cfg.domain.max[1] - cfg.domain.min[1]))
+            self.speed_limit = 2.0 * (max(f.speed for f in cfg.inflows) + fall)
+
+    def check(self, energy: float, states: dict[str, dict]) -> None:
+        from .solver.simulation import InstabilityError
+        if self.start is None:
+            self.start = energy
+            return
+        reason = None
+        fastest = max(((p, int(np.argmax(np.hypot(*st["v"].T))), float(np.max(np.hypot(*st["v"].T))))
+                       for p, st in states.items() if st["v"].shape[0]), key=lambda c: c[2])
+        if self.speed_limit is not None:
+            if fastest[2] > self.speed_limit:
+                reason = (f"a particle faster than twice the jet plus free fall over the "
+                          f"domain, {self.speed_limit:.3g} m/s")
+        elif self.fraction > 0 and energy - self.start > self.fraction * abs(self.start):
+            reason = (f"the energy rose {(energy - self.start) / abs(self.start):.1%} above "
+                      f"its start (run.max_energy_rise = {self.fraction:g})")
+        if reason is not None:
+            phase, k, _ = fastest
+            st = states[phase]
+            raise InstabilityError(self.sim.steps, self.sim.time, k, reason, st["x"][k],
+                                   st["v"][k], phase)
 
 
 def _states(sim, phases: list[str]) -> dict[str, dict]:

@@ -277,6 +277,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
         v = getattr(r, name)
         _require(v >= 0, f"run.{name}", v, "a time interval ≥ 0 in s", source)
     _require(r.max_steps >= 0, "run.max_steps", r.max_steps, "an integer ≥ 0", source)
+    _require(r.max_energy_rise >= 0, "run.max_energy_rise", r.max_energy_rise,
+             "a fraction of the initial energy ≥ 0 (0: no check)", source)
     _require(r.cpu_threads >= 0, "run.cpu_threads", r.cpu_threads, "an integer ≥ 0", source)
     _require(not (r.arch == "vulkan" and r.precision == "f64"), "run.precision", r.precision,
              "f32 on the vulkan backend (it has no f64)", source)

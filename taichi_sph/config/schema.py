@@ -79,6 +79,12 @@ class RunConfig:
     arch: Arch = doc("Taichi backend: cpu, cuda, vulkan or auto (GPU if present)", "cpu")
     precision: Precision = doc("floating point precision of the fields: f32 or f64", "f32")
     max_steps: int = doc("stop after this many steps even before end_time; 0 = no limit", 0)
+    max_energy_rise: float = doc(
+        "stop as unstable when the energy (kinetic, potential and internal) rises above its "
+        "start by more than this fraction of |E0|, read at every series row: a blow-up that "
+        "trips no particle check (scenes without inflow, whose energy can only fall; with an "
+        "inflow a particle faster than twice the jet plus free fall over the domain stops "
+        "it). 0 turns it off", 0.05)
     cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores", 0)
     max_particles: int = doc(
         "water particle slots, allocated once (inflows add particles, outflow frees slots for "
