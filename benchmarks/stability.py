@@ -121,8 +121,8 @@ def matrix() -> list[Stress]:
         ("jet_vertical 5× speed, first 20 ms (quick)", jet,
          ("numerics.dx=0.01", "run.end_time=0.02", "run.output_interval=0.01"),
          ("inflows.0.speed=50.0",), True),
-        ("dam_break column 2× taller (1.2 m × 1.2 m)", dam, DAM, ("bodies.0.max=[1.2, 1.2]",),
-         False),
+        ("dam_break column 2× taller (1.2 m × 1.2 m)", dam, DAM,     # its run-up climbs
+         ("bodies.0.max=[1.2, 1.2]", "domain.max=[3.32, 7.0]"), False),  # past y = 3.5 m
         ("soil_collapse φ = 1°", soil, SOIL, ("materials.soil.friction_angle=1.0",), False),
         ("soil_collapse φ = 45°", soil, SOIL, ("materials.soil.friction_angle=45.0",), False),
         ("soil_collapse c = 0 (the paper's)", soil, SOIL, (), False),
