@@ -4,6 +4,7 @@ silent NaN or a hang. ``pytest -m stress`` runs every row (about 30 min); the ro
 quick run in the default suite. The time-step sweep's margin is asserted over its rows."""
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
 import stability  # noqa: E402
+from taichi_sph.config import load_config  # noqa: E402
 
 ROWS = stability.matrix()
 QUICK_TIMEOUT_S = 600.0
@@ -29,10 +31,12 @@ def test_each_stressed_run_ends_bounded_or_stops_clearly(stress, tmp_path):
     assert row["ok"], (row["status"], row["why"], row.get("message"))
     if stress.group == "cfl" and stress.factor == 1.0:        # the solver's own choice
         assert row["status"] == "completed", row.get("message")
-    if stress.group == "long":
-        last = row["drift"][-1]
-        assert last["water_max_displacement_dx"] < 1.0        # still water stays put
-        assert last["layer_pressure_max_rel_error"] < 0.05
+    if stress.group == "long":       # still water, judged as issue 2 judges the tank: the
+        cfg = load_config(stability.ROOT / stress.config, list(stress.overrides))  # largest
+        depth = cfg.validation.hydrostatic.depth                   # speed below 1% of
+        assert row["max_speed_m_s"] < 0.01 * math.sqrt(9.81 * depth)   # sqrt(gH), the
+        assert all(f["layer_pressure_max_rel_error"] < 0.03        # pressure within 3%
+                   for f in row["drift"])                          # (displacement: tabled)
 
 
 @pytest.mark.stress
