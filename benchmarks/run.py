@@ -53,7 +53,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, calibration_line, run_process  # noqa: E402
+from runs import OUT, calibration_line, folder_name, run_process  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.io import toml_writer  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402
@@ -199,22 +199,30 @@ CASE_BY_NAME = {c.name: c for c in CASES}
 GRAIN = "dam_break with a soil grain"
 
 
-def grain_config(quick: bool) -> str:
-    """configs/dam_break.toml with the grain and a soil material added, written under the
-    suite's run folders; its path relative to the repository."""
+def _derived_dam_break(quick: bool, name: str, description: str, edit) -> str:
+    """configs/dam_break.toml as ``edit`` changes its data, named ``name`` and written under
+    the suite's run folders; its path relative to the repository."""
     with open(ROOT / "configs" / "dam_break.toml", "rb") as fh:
         data = tomllib.load(fh)
-    data["case"] = {"name": "dam_break_soil_grain",
-                    "description": "the dam break with a 3 x 3 grain of sand: what skipping saves"}
-    data["materials"]["soil"] = {"density": 2683.0, "youngs_modulus": 0.8e6,
-                                 "poisson_ratio": 0.3, "friction_angle": 30.0, "cohesion": 0.0,
-                                 "porosity": 0.47, "permeability": 5.0e-4}
-    data["bodies"].append({"name": "grain", "phase": "soil", "min": [2.6, 0.0],
-                           "max": [2.69, 0.09]})      # 3 spacings at H/Δx = 20; more finer
-    path = _suite_dir(quick) / "dam_break_soil_grain.toml"
+    data["case"] = {"name": name, "description": description}
+    edit(data)
+    path = _suite_dir(quick) / f"{name}.toml"
     path.parent.mkdir(parents=True, exist_ok=True)
     toml_writer.dump(data, path)
     return str(path.relative_to(ROOT))
+
+
+def grain_config(quick: bool) -> str:
+    """The dam break with the grain and a soil material added."""
+    def add_grain(data):
+        data["materials"]["soil"] = {"density": 2683.0, "youngs_modulus": 0.8e6,
+                                     "poisson_ratio": 0.3, "friction_angle": 30.0,
+                                     "cohesion": 0.0, "porosity": 0.47, "permeability": 5.0e-4}
+        data["bodies"].append({"name": "grain", "phase": "soil", "min": [2.6, 0.0],
+                               "max": [2.69, 0.09]})      # 3 spacings at H/Δx = 20; more finer
+    return _derived_dam_break(quick, "dam_break_soil_grain",
+                              "the dam break with a 3 x 3 grain of sand: what skipping saves",
+                              add_grain)
 
 
 # How the time per step grows with the particle count: the dam break's water (no probes, no
@@ -224,16 +232,12 @@ SCALING_N = (10_000, 30_000, 100_000, 300_000, 1_000_000)
 
 
 def scaling_config(quick: bool) -> str:
-    with open(ROOT / "configs" / "dam_break.toml", "rb") as fh:
-        data = tomllib.load(fh)
-    data["case"] = {"name": "dam_break_scaling",
-                    "description": "the dam break's water for the time per step against N"}
-    for key in ("probes", "validation", "render"):
-        data.pop(key, None)
-    path = _suite_dir(quick) / "dam_break_scaling.toml"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    toml_writer.dump(data, path)
-    return str(path.relative_to(ROOT))
+    """The dam break's water alone: no probes, validation or pictures."""
+    def strip(data):
+        for key in ("probes", "validation", "render"):
+            data.pop(key, None)
+    return _derived_dam_break(quick, "dam_break_scaling",
+                              "the dam break's water for the time per step against N", strip)
 
 
 def scaling_overrides(n: int) -> list[str]:
@@ -275,8 +279,7 @@ def plan(quick: bool, finest: bool, only: list[str] | None = None):
 
 
 def _folder_name(case: str, series: str, rung: str) -> str:
-    text = f"{case}_{rung}" + ("" if series == DEFAULT else f"_{series}")
-    return "".join(c if c.isalnum() or c in "._=-" else "_" for c in text)
+    return folder_name(f"{case}_{rung}" + ("" if series == DEFAULT else f"_{series}"))
 
 
 def run_row(case: Case, series: str, rung: str, overrides: list[str], quick: bool) -> dict:

@@ -43,6 +43,11 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     return cfg, row
 
 
+def folder_name(text: str) -> str:
+    """A run folder's name for a row's label: letters, digits and ._=- kept, the rest _."""
+    return "".join(c if c.isalnum() or c in "._=-" else "_" for c in text)
+
+
 def run_process(config: str | Path, overrides: list[str], out: Path,
                 timeout: float | None = None) -> tuple[dict, float, str]:
     """``taichi-sph run CONFIG --set ... --out OUT --quiet`` in a child process, so that its

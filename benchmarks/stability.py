@@ -47,11 +47,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, run_process  # noqa: E402
+from runs import OUT, folder_name, run_process  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
+from taichi_sph.config.schema import RunConfig  # noqa: E402
+from taichi_sph.driver import inflow_speed_limit  # noqa: E402
+from taichi_sph.validation.cases import read_csv  # noqa: E402
 
 TIMEOUT_S = 1800.0           # a run still going after this is a hang
-ENERGY_BOUND = 0.05          # the largest rise of the energy above its start, over E0
+# the largest rise of the energy above its start, over E0: the bound the solver stops at
+ENERGY_BOUND = RunConfig.__dataclass_fields__["max_energy_rise"].default
 DT_FACTORS = (1.0, 1.5, 2.0, 3.0, 4.0)
 DEFAULT_COEFFICIENTS = {"cfl": 0.25, "force_cfl": 0.25, "viscous_cfl": 0.125}   # the schema's
 JITTERS = (0.1, 0.2, 0.3)
@@ -148,25 +152,6 @@ def matrix() -> list[Stress]:
     return rows
 
 
-def _folder(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "._=-" else "_" for c in name)
-
-
-def _read_series(run_dir: Path) -> dict[str, np.ndarray]:
-    from taichi_sph.validation.cases import read_csv
-    return read_csv(run_dir / "series.csv")
-
-
-def _speed_bound(cfg) -> float | None:
-    """With an inflow, the fastest a particle may go: twice the jet's speed plus free fall
-    over the domain's height."""
-    if not cfg.inflows:
-        return None
-    g = math.hypot(*cfg.numerics.gravity)
-    fall = math.sqrt(2 * g * (cfg.domain.max[1] - cfg.domain.min[1]))
-    return 2.0 * (max(f.speed for f in cfg.inflows) + fall)
-
-
 def drift(cfg, run_dir: Path) -> list[dict]:
     """Per frame of a still scene: each phase's largest and mean displacement from its start
     over Δx, and for still water the layers' pressure error (validation.hydrostatic)."""
@@ -207,7 +192,7 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
         return {**out, "status": "hang" if hang else "crashed", "ok": False,
                 "why": f"killed after {TIMEOUT_S:g} s" if hang else "no summary.json"}
     cfg = load_config(ROOT / stress.config, list(stress.overrides))
-    series = _read_series(run_dir)
+    series = read_csv(run_dir / "series.csv")
     speeds = series["max_speed_m_s"]
     out.update({"status": summary["status"], "steps": summary["steps"],
                 "simulated_s": summary["simulated_time_s"], "end_time_s": cfg.run.end_time,
@@ -218,7 +203,7 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
     if summary["status"] == "completed":
         energy = summary["metrics"].get("energy", {})
         rise = energy.get("largest_rise_over_initial")
-        bound = _speed_bound(cfg)
+        bound = inflow_speed_limit(cfg)
         out["energy_rise_over_initial"] = rise
         if bound is not None:
             ok = out["finite_series"] and out["max_speed_m_s"] <= bound
@@ -254,7 +239,7 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
 
 
 def run_stress(stress: Stress, where: Path, timeout: float = TIMEOUT_S) -> dict:
-    out = where / _folder(stress.name)
+    out = where / folder_name(stress.name)
     wall = None
     try:
         summary, wall, _ = run_process(stress.config, list(stress.overrides), out, timeout)

@@ -125,7 +125,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         video_clock = _Every(live.interval)
 
     probe_times: list[float] = []
-    runaway = _Runaway(cfg, plan, sim, phases)
+    runaway = _Runaway(cfg, sim)
 
     def flush_probes():
         probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
@@ -244,43 +244,60 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     return RunResult(folder.path, summary)
 
 
+def inflow_speed_limit(cfg: SceneConfig) -> float | None:
+    """With an inflow, the fastest a particle may go before the run counts as blown up:
+    twice the fastest jet plus free fall over the domain's height (None without one)."""
+    if not cfg.inflows:
+        return None
+    fall = math.sqrt(2.0 * math.hypot(*cfg.numerics.gravity)
+                     * (cfg.domain.max[1] - cfg.domain.min[1]))
+    return 2.0 * (max(f.speed for f in cfg.inflows) + fall)
+
+
 class _Runaway:
     """A blow-up that no particle check trips, read at every series row: the energy rising
     above its start by more than run.max_energy_rise of |E0| (a scene without inflow can
-    only lose energy), or, with an inflow, a particle faster than twice the fastest jet plus
-    free fall over the domain. Raises the solver's InstabilityError naming the fastest
-    particle, so the run stops as any unstable run does."""
+    only lose energy), or, with an inflow, a particle faster than inflow_speed_limit.
+    Raises the solver's InstabilityError naming the fastest particle, so the run stops as
+    any unstable run does."""
 
-    def __init__(self, cfg: SceneConfig, plan, sim, phases: list[str]):
-        self.sim, self.phases = sim, phases
+    def __init__(self, cfg: SceneConfig, sim):
+        self.sim = sim
         self.fraction = cfg.run.max_energy_rise
         self.start = None
-        self.speed_limit = None
-        if cfg.inflows:
-            g = math.hypot(*cfg.numerics.gravity)
-            fall = math.sqrt(2.0 * g * (cfg.domain.max[1] - cfg.domain.min[1]))
-            self.speed_limit = 2.0 * (max(f.speed for f in cfg.inflows) + fall)
+        self.speed_limit = inflow_speed_limit(cfg)
 
     def check(self, energy: float, states: dict[str, dict]) -> None:
-        from .solver.simulation import InstabilityError
         if self.start is None:
             self.start = energy
             return
-        reason = None
-        fastest = max(((p, int(np.argmax(np.hypot(*st["v"].T))), float(np.max(np.hypot(*st["v"].T))))
-                       for p, st in states.items() if st["v"].shape[0]), key=lambda c: c[2])
         if self.speed_limit is not None:
-            if fastest[2] > self.speed_limit:
-                reason = (f"a particle faster than twice the jet plus free fall over the "
-                          f"domain, {self.speed_limit:.3g} m/s")
+            speed, phase, k = self._fastest(states)
+            if speed > self.speed_limit:
+                self._stop(states, phase, k, "a particle faster than twice the jet plus free "
+                           f"fall over the domain, {self.speed_limit:.3g} m/s")
         elif self.fraction > 0 and energy - self.start > self.fraction * abs(self.start):
-            reason = (f"the energy rose {(energy - self.start) / abs(self.start):.1%} above "
-                      f"its start (run.max_energy_rise = {self.fraction:g})")
-        if reason is not None:
-            phase, k, _ = fastest
-            st = states[phase]
-            raise InstabilityError(self.sim.steps, self.sim.time, k, reason, st["x"][k],
-                                   st["v"][k], phase)
+            _, phase, k = self._fastest(states)
+            self._stop(states, phase, k,
+                       f"the energy rose {(energy - self.start) / abs(self.start):.1%} above "
+                       f"its start (run.max_energy_rise = {self.fraction:g})")
+
+    @staticmethod
+    def _fastest(states: dict[str, dict]) -> tuple[float, str, int]:
+        """(speed, phase, index) of the fastest particle of any phase."""
+        best = (-1.0, "", 0)
+        for phase, st in states.items():
+            if st["v"].shape[0]:
+                speed = np.hypot(*st["v"].T)
+                k = int(np.argmax(speed))
+                best = max(best, (float(speed[k]), phase, k))
+        return best
+
+    def _stop(self, states, phase: str, k: int, reason: str):
+        from .solver.simulation import InstabilityError
+        st = states[phase]
+        raise InstabilityError(self.sim.steps, self.sim.time, k, reason, st["x"][k],
+                               st["v"][k], phase)
 
 
 def _states(sim, phases: list[str]) -> dict[str, dict]:
