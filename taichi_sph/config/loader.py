@@ -297,6 +297,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
              "a body force below 1000 m/s²", source)
     _require(0 <= n.initial_jitter < 0.5, "numerics.initial_jitter", n.initial_jitter,
              "a fraction of Δx in [0, 0.5) (a particle stays in its lattice cell)", source)
+    _require(n.jitter_seed >= 0, "numerics.jitter_seed", n.jitter_seed, "an integer ≥ 0",
+             source)
 
     w = cfg.materials.water
     phases = {b.phase for b in cfg.bodies}

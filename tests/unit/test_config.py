@@ -462,6 +462,7 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("numerics.shifting_coefficient", "-1", "A in [0, 20]"),
     ("numerics.shifting_anti_clustering", "2", "R in [0, 1]"),
     ("numerics.initial_jitter", "0.5", "a fraction of Δx in [0, 0.5)"),
+    ("numerics.jitter_seed", "-1", "an integer ≥ 0"),
     ("run.max_energy_rise", "-0.1", "a fraction of the initial energy ≥ 0"),
     ("numerics.initial_jitter", "-0.1", "a fraction of Δx in [0, 0.5)"),
     ("render.backend", "'opengl'", "one of 'auto', 'ggui', 'headless'"),
