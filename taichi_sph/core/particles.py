@@ -78,6 +78,14 @@ class ParticleSet:
         elif self.n > 0:
             self._sort(self.n)
 
+    def bound_sort(self):
+        """``sort`` as a call bound once, for a loop that sorts at every step: a fixed set's
+        kernel with its count (its count never changes), a dynamic set's ``sort``."""
+        if self.dynamic:
+            return self.sort
+        kernel, n = self._sort, self.n
+        return (lambda: kernel(n)) if n > 0 else (lambda: None)
+
     @ti.kernel
     def _sort(self, n: ti.i32):
         if ti.static(self.dynamic):

@@ -163,6 +163,7 @@ class Simulation:
         self.set_params(gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
                         force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
         self.reset()
+        self._step_launches = self._bind_step()
 
     def _add_water_fields(self, scene, real, deterministic) -> None:
         if self.dynamic_water:             # inflows add water, the outflow frees its slots
@@ -309,40 +310,56 @@ class Simulation:
             setattr(self.params[None], key, value)
 
     # ----------------------------------------------------------- the step
+    def _bind_step(self) -> tuple:
+        """The step's kernel launches, in order, bound once: (kernel, particle count) for
+        the passes up to the rates and for the kick and drift, then each moving set's
+        sort, and the fields dt and failure. A count is a number, or for a dynamic set
+        (inflows, outflow) a call that reads its live count at each step. Each attribute
+        read of a data-oriented object is a Python call (Taichi's __getattribute__):
+        looking every kernel and count up anew at each step cost 0.1 ms a launch here."""
+        water, walls, soil = self.water, self.walls, self.soil
+        moving_soil = soil is not None and not self.rigid_skeleton
+
+        def count(particles):
+            return (lambda: particles.n) if particles.dynamic else particles.n
+
+        rates, moves, sorts = [], [], []
+        if water is not None:
+            n = count(water)
+            if walls is not None:
+                rates.append((self.walls_from_water, walls.n))
+            if self.viscosity == "newtonian_stress":
+                rates.append((self.water_shear_stress, n))
+            rates.append((self.water_rates, n))
+            if self.renormalised_continuity:
+                rates.append((self.renormalise_wall_continuity, n))
+            moves.append((self.water_leapfrog, n))         # the one dt, then kick and drift
+            if self.has_inflow:
+                moves.append((self.advance_inflows, n))
+            sorts.append(water.bound_sort())
+        if moving_soil:                          # both phases' rates from the same state
+            rates += soil.rate_launches(count)
+            moves += soil.move_launches(count)
+            sorts.append(soil.particles.bound_sort())
+        return rates + moves, sorts, self.dt, self.failure, self.lifted_walls
+
     def step(self) -> float:
         """Advance one leap-frog step; returns its dt. Raises InstabilityError."""
-        if self.water is not None:
-            n = self.water.n
-            if self.walls is not None:
-                self.walls_from_water(self.walls.n)
-            if self.viscosity == "newtonian_stress":
-                self.water_shear_stress(n)
-            self.water_rates(n)
-            if self.renormalised_continuity:
-                self.renormalise_wall_continuity(n)
-        moving_soil = self.soil is not None and not self.rigid_skeleton
-        if moving_soil:                          # both phases' rates from the same state
-            self.soil.rates()
-        if self.water is not None:
-            self.water_leapfrog(self.water.n)    # the one dt, then kick and drift
-            if self.has_inflow:
-                self.advance_inflows(self.water.n)
-        if moving_soil:
-            self.soil.leapfrog()
-        dt = float(self.dt[None])
+        launches, sorts, dt_field, failure_field, lifted_walls = self._step_launches
+        for kernel, n in launches:
+            kernel(n() if callable(n) else n)
+        dt = float(dt_field[None])
         self.time += dt
         self.steps += 1
-        failure = int(self.failure[None])
+        failure = int(failure_field[None])
         if failure != _NO_FAILURE:
             self._raise_instability(failure)
-        if self.lifted_walls:                    # the gate to where it is at t_{n+1}
+        if lifted_walls:                         # the gate to where it is at t_{n+1}
             self.lift_walls(self.walls.n, self.time)
             self.walls.sort()
             self.gate_moved = True
-        if self.water is not None:
-            self.water.sort()
-        if moving_soil:
-            self.soil.particles.sort()
+        for sort in sorts:
+            sort()
         return dt
 
     def _raise_instability(self, key: int):

@@ -121,15 +121,17 @@ class SoilPhase:
             self.removed[None] = 0
         self.particles.sort()
 
-    def rates(self) -> None:
-        """The soil's passes of one step up to its rates (the ghosts, then soil_rates)."""
-        if self.has_walls:
-            self.walls_from_soil(self.sim.walls.n)
-        self.soil_rates(self.particles.n)
+    def rate_launches(self, count) -> list[tuple]:
+        """The soil's passes of one step up to its rates, as (kernel, particle count) for
+        Simulation._bind_step: the ghosts, then soil_rates. ``count`` gives a set's count
+        (a number, or for a dynamic set a call that reads it at each step)."""
+        launches = [(self.walls_from_soil, self.sim.walls.n)] if self.has_walls else []
+        return launches + [(self.soil_rates, count(self.particles))]
 
-    def leapfrog(self) -> None:
-        """The soil's kick and drift (after the water's, which chose dt, in a coupled scene)."""
-        self.soil_leapfrog(self.particles.n)
+    def move_launches(self, count) -> list[tuple]:
+        """The soil's kick and drift (after the water's, which chose dt, in a coupled
+        scene), as rate_launches gives its passes."""
+        return [(self.soil_leapfrog, count(self.particles))]
 
     # ----------------------------------------------------------- kernels
     @ti.kernel
