@@ -8,10 +8,15 @@ cubic spline, simulated time, OpenMP on every core). Tables each code's fluid pa
 per second, its wall time to the same simulated time, and its error on Buchner's P1 (read the
 same way: the sensor's face, running mean over ΔT = 0.1, validation.metrics), so that the
 time to reach an error can be read off as well as the throughput. Writes
-benchmarks/results_peers.json, which benchmarks/run.py tables in RESULTS.md.
+benchmarks/results_peers.json, which benchmarks/run.py tables in RESULTS.md: a command's rows
+replace those of the same spacing and simulated time, the others stay.
 
-    python benchmarks/peers.py                      # Δx = 0.03, 0.015, 0.0075 m
+    python benchmarks/peers.py                      # Δx = 0.03, 0.015, 0.009 m
     python benchmarks/peers.py --dx 0.015           # one spacing
+    python benchmarks/peers.py --dx 0.009 --end-time 0.5   # throughput only, P1 not judged
+
+Δx = 0.009 m gives 8911 fluid particles, about the count of PySPH's own dam_break_2d example
+that ../shared/PEERS.md timed (8978).
 """
 from __future__ import annotations
 
@@ -62,11 +67,11 @@ def p1_errors(t: np.ndarray, p: np.ndarray) -> dict:
                                     sim_P_unfiltered=P, rmse_interval=RMSE_T)
 
 
-def run_pysph(python: Path, dx: float, threads: int) -> dict:
-    out = OUT / "peers" / f"pysph_dx={dx:g}"
+def run_pysph(python: Path, dx: float, threads: int, end: float = END_T) -> dict:
+    out = OUT / "peers" / f"pysph_dx={dx:g}_t={end:g}"
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     cmd = [str(python), str(ROOT / "benchmarks" / "pysph_dam_break.py"), "--openmp",
-           "--dx", repr(dx), "--tf", repr(END_T), "-d", str(out), "--disable-output"]
+           "--dx", repr(dx), "--tf", repr(end), "-d", str(out), "--disable-output"]
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
@@ -74,50 +79,80 @@ def run_pysph(python: Path, dx: float, threads: int) -> dict:
     (out / "peers.log").write_text(proc.stdout + proc.stderr)
     timing_path = out / "timing.json"
     if proc.returncode != 0 or not timing_path.exists():
-        return {"code": "PySPH", "dx": dx, "status": f"failed (exit {proc.returncode})",
-                "message": (proc.stdout + proc.stderr)[-600:]}
+        log = proc.stdout + proc.stderr
+        diverged = "Particles are probably diverging" in log
+        return {"code": f"PySPH 1.0b2, δ-SPH, PEC, OpenMP {threads} threads", "dx": dx,
+                "end_time_s": end,
+                "status": ("diverged (PySPH: 'particles are probably diverging', then its "
+                           "neighbour search gave up)" if diverged else
+                           f"failed (exit {proc.returncode})"),
+                "message": log[-600:], "process_s": wall}
     timing = json.loads(timing_path.read_text())
     probe = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1)
     rate = timing["fluid"] * timing["steps_timed"] / timing["loop_s"]
-    return {"code": f"PySPH 1.0b2, δ-SPH, OpenMP {threads} threads", "dx": dx,
-            "status": "completed" if timing["simulated_s"] >= END_T - 1e-6 else
+    return {"code": f"PySPH 1.0b2, δ-SPH, PEC, OpenMP {threads} threads", "dx": dx,
+            "end_time_s": end,
+            "status": "completed" if timing["simulated_s"] >= end - 1e-6 else
             f"stopped at t = {timing['simulated_s']:.3g} s",
             "fluid": timing["fluid"], "walls": timing["walls"], "steps": timing["steps"],
             "loop_s": timing["loop_s"], "process_s": wall, "simulated_s": timing["simulated_s"],
             "particle_steps_per_s": rate,
-            "p1": p1_errors(probe[:, 0], probe[:, 1]) if len(probe) > 10 else None}
+            "p1": (p1_errors(probe[:, 0], probe[:, 1])
+                   if end >= END_T - 1e-9 and len(probe) > 10 else None)}
 
 
-def run_taichi_sph(dx: float) -> dict:
-    out = OUT / "peers" / f"taichi_sph_dx={dx:g}"
+def run_taichi_sph(dx: float, end: float = END_T) -> dict:
+    out = OUT / "peers" / f"taichi_sph_dx={dx:g}_t={end:g}"
     s, wall, _ = run_process("configs/dam_break.toml",
-                             [f"numerics.dx={dx!r}", "run.output_interval=0.25"], out)
-    return {"code": "taichi-sph, ti.cpu, every core", "dx": dx, "status": s["status"],
+                             [f"numerics.dx={dx!r}", "run.output_interval=0.25",
+                              f"run.end_time={end!r}"], out)
+    return {"code": "taichi-sph, ti.cpu, every core", "dx": dx, "end_time_s": end,
+            "status": s["status"],
             "fluid": s["counts"]["water"], "walls": s["counts"]["walls"], "steps": s["steps"],
             "loop_s": s["wall_time_s"]["run"], "process_s": wall,
             "simulated_s": s["simulated_time_s"],
             "particle_steps_per_s": s["particle_steps_per_s"],
-            "p1": s["metrics"].get("probes", {}).get("P1")}
+            "p1": s["metrics"].get("probes", {}).get("P1") if end >= END_T - 1e-9 else None}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dx", type=float, nargs="+", default=[0.03, 0.015, 0.0075])
+    ap.add_argument("--dx", type=float, nargs="+", default=[0.03, 0.015, 0.009])
     ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
+    ap.add_argument("--end-time", type=float, default=END_T,
+                    help=f"simulated time, s (default {END_T}: the whole run, P1 judged; "
+                         "shorter: throughput only)")
     args = ap.parse_args()
     python = ensure_pysph()
     rows = []
+    end = args.end_time
     for dx in args.dx:                      # side by side, one spacing at a time
-        for run in (lambda: run_taichi_sph(dx), lambda: run_pysph(python, dx, args.threads)):
+        for run in (lambda: run_taichi_sph(dx, end),
+                    lambda: run_pysph(python, dx, args.threads, end)):
             row = run()
             rows.append(row)
             rate = (row.get("particle_steps_per_s") or 0) / 1e6
             print(f"{row['code']} dx={dx:g}: {row['status']}, {row.get('loop_s') or 0:.1f} s, "
                   f"{rate:.2f} M p-steps/s", flush=True)
-    result = {"date": time.strftime("%Y-%m-%d"), "command": "python benchmarks/peers.py "
-              + " ".join(sys.argv[1:]), "rows": rows}
-    (ROOT / "benchmarks" / "results_peers.json").write_text(
-        json.dumps(result, indent=1, default=float))
+    command = " ".join(["python benchmarks/peers.py", *sys.argv[1:]])
+    path = ROOT / "benchmarks" / "results_peers.json"
+    kept = []                   # rows of earlier commands at other (spacing, end time)
+    if path.exists():
+        old = json.loads(path.read_text())
+        fresh = {(r["dx"], r.get("end_time_s", END_T)) for r in rows}
+        kept = [r for r in old["rows"] if (r["dx"], r.get("end_time_s", END_T)) not in fresh]
+        for r in kept:
+            r.setdefault("end_time_s", END_T)
+            r.setdefault("date", old["date"])
+            r.setdefault("command", old.get("command"))
+    today = time.strftime("%Y-%m-%d")
+    for r in rows:
+        r["date"], r["command"] = today, command
+    merged = sorted(kept + rows, key=lambda r: (-r["end_time_s"], -r["dx"],
+                                                not r["code"].startswith("taichi")))
+    result = {"date": today, "commands": sorted({r["command"] for r in merged}),
+              "rows": merged}
+    path.write_text(json.dumps(result, indent=1, default=float))
     print("written benchmarks/results_peers.json; python benchmarks/run.py --table-only "
           "tables it in RESULTS.md")
 

@@ -5,12 +5,15 @@ the same 1.2 m × 0.6 m column in the 3.22 m tank, the same spacing, h = 1.2 Δx
 spline (support 2h, as taichi-sph's), c0 = 10 sqrt(2 g H), PySPH's WCSPH scheme with its δ-SPH
 density diffusion (δ = 0.1) and artificial viscosity α = 0.1, walls of three layers of fixed
 particles (PySPH's boundary particles, an open top). PySPH's EOS is Tait's (γ = 7) and its
-integrator the predictor–corrector EPEC (two evaluations a step), taichi-sph's a linear EOS and
-leap-frog: the comparison is of the same flow at the same resolution, as each code runs it.
+integrator the predictor–corrector PEC, one evaluation of the rates a step as taichi-sph's
+leap-frog and as PySPH's own dam_break_2d example (EPEC, two a step, halves PySPH's rate);
+taichi-sph's EOS is linear: the comparison is of the same flow at the same resolution, as
+each code runs it.
 
 After every step it samples P1, the Buchner sensor's face on the right wall (x = 3.22 m,
 y = 0.070–0.160 m, ten points), as taichi-sph's probe does: the Shepard mean of the water's
-pressure within 2h of each point, the ten averaged. It writes PROBE_CSV (time, P1 in Pa) and
+pressure within 2h of each point, the ten averaged, over the particles within 2h of the wall
+only (over all of them the probe took a quarter of PySPH's run time). It writes PROBE_CSV (time, P1 in Pa) and
 TIMING_JSON (steps, fluid particles, the stepping loop's wall time from the end of the first
 step, so that compiling is left out).
 
@@ -26,7 +29,7 @@ import numpy as np
 from pysph.base.kernels import CubicSpline
 from pysph.base.utils import get_particle_array
 from pysph.solver.application import Application
-from pysph.sph.integrator import EPECIntegrator
+from pysph.sph.integrator import PECIntegrator
 from pysph.sph.scheme import WCSPHScheme
 
 H, WIDTH, TANK = 0.6, 1.2, 3.22      # m: the column and the tank (configs/dam_break.toml)
@@ -54,7 +57,7 @@ class DamBreakLikeTaichiSph(Application):
 
     def configure_scheme(self):
         self.scheme.configure(h0=self.h, hdx=HDX)
-        self.scheme.configure_solver(kernel=CubicSpline(dim=2), integrator_cls=EPECIntegrator,
+        self.scheme.configure_solver(kernel=CubicSpline(dim=2), integrator_cls=PECIntegrator,
                                      tf=1.75, dt=0.25 * self.h / (1.1 * C0),
                                      adaptive_timestep=True, n_damp=0, pfreq=10 ** 9)
 
@@ -83,13 +86,15 @@ class DamBreakLikeTaichiSph(Application):
             # solver counts a step after its post_step, so the steps timed start at count + 1
             self.loop_start, self.first_count = time.perf_counter(), solver.count + 1
         fluid = self.particles[0]
-        r2 = (fluid.x[:, None] - TANK) ** 2 + (fluid.y[:, None] - P1_Y[None, :]) ** 2
+        near = np.flatnonzero(fluid.x > TANK - 2.0 * self.h)   # the probe's reach only
+        x, y = fluid.x[near], fluid.y[near]
+        r2 = (x[:, None] - TANK) ** 2 + (y[:, None] - P1_Y[None, :]) ** 2
         q = np.sqrt(r2) / self.h
         w = np.where(q < 1, 1 - 1.5 * q ** 2 + 0.75 * q ** 3,
                      np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))   # the cubic spline's shape
-        vol = fluid.m / fluid.rho
-        weight = (w * vol[:, None]).sum(axis=0)
-        p = np.where(weight > 0, ((w * vol[:, None]) * fluid.p[:, None]).sum(axis=0)
+        vol = (fluid.m[near] / fluid.rho[near])[:, None]
+        weight = (w * vol).sum(axis=0)
+        p = np.where(weight > 0, ((w * vol) * fluid.p[near][:, None]).sum(axis=0)
                      / np.maximum(weight, 1e-30), 0.0)
         self.samples.append((float(solver.t), float(p.mean())))
 
