@@ -416,45 +416,59 @@ def scaling_table(rows: list[dict]) -> list[str]:
 
 
 def peers_table(path: Path) -> list[str]:
-    """benchmarks/peers.py's results: throughput side by side, and the wall time each code
-    needs to reach an error on Buchner's P1."""
+    """benchmarks/peers.py's results: throughput side by side at each (spacing, simulated
+    time), and the wall time each code needs to reach an error on Buchner's P1."""
     if not path.exists():
         return ["## Against PySPH", "", "Not yet measured: `python benchmarks/peers.py` "
                 "(it installs PySPH into an environment of its own) writes "
                 "benchmarks/results_peers.json, which this table reads.", ""]
     data = json.loads(path.read_text())
     rows = [r for r in data["rows"] if r.get("particle_steps_per_s")]
+    commands = ", ".join(f"`{c}`" for c in data.get("commands", [data.get("command")]))
+    dates = ", ".join(sorted({r.get("date", data["date"]) for r in data["rows"]}))
     lines = ["## Against PySPH", "",
-             f"`{data['command']}` on {data['date']}: the paper's dam break in taichi-sph and "
-             "the same scene in PySPH (benchmarks/pysph_dam_break.py: same column, tank, "
-             "spacing, h = 1.2 Δx, cubic spline, 1.75 s), one after the other. Loop s: the "
-             "stepping loop, compiling left out. P1 read the same way in both (the sensor's "
-             "face, running mean over ΔT = 0.1).", "",
-             "| Δx, m | code | fluid / walls | steps | loop s | M fluid p-steps/s | taichi-sph "
-             "÷ PySPH | P1 first peak error | plateau error | P1 RMSE |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    by_dx: dict[float, list[dict]] = {}
+             f"{commands} on {dates}: the paper's dam break in taichi-sph and the same scene in "
+             "PySPH 1.0b2 (benchmarks/pysph_dam_break.py: same column, tank, spacing, "
+             "h = 1.2 Δx, cubic spline), one after the other on this machine, OpenMP on both "
+             "cores. PySPH runs its WCSPH scheme with δ-SPH and the PEC integrator: one "
+             "evaluation of the rates a step, as taichi-sph's leap-frog and PySPH's own "
+             "`dam_break_2d` example do (with EPEC, two a step, and the probe over every "
+             "particle, as this script first ran, PySPH made 0.065 M at Δx = 0.015 m on "
+             "2026-12-16). Loop s: the stepping loop, compiling left out. P1 "
+             "read the same way in both (the sensor's face, running mean over ΔT = 0.1), on "
+             "the whole run (1.75 s) only; a shorter run is for the throughput.", "",
+             "PySPH's own example, as ../shared/PEERS.md timed it (`python -m "
+             "pysph.examples.dam_break_2d --openmp --delta-sph --dx 0.015`, 8978 fluid "
+             "particles, 0.69 M there), crashes here (a segmentation fault in its first step; "
+             "without --delta-sph after a few steps), so it cannot be rerun beside ours: "
+             "Δx = 0.009 m gives our scene about its particle count (8911).", "",
+             "| Δx, m | simulated s | code | fluid / walls | steps | loop s | "
+             "M fluid p-steps/s | taichi-sph ÷ PySPH | P1 first peak error | plateau error "
+             "| P1 RMSE |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    groups: dict[tuple, list[dict]] = {}
     for r in data["rows"]:
-        by_dx.setdefault(r["dx"], []).append(r)
-    for dx, pair in by_dx.items():
-        ours = next((r for r in pair if r["code"].startswith("taichi")), None)
-        for r in pair:
+        groups.setdefault((r["dx"], r.get("end_time_s", 1.75)), []).append(r)
+    for (dx, end), group in groups.items():
+        ours = next((r for r in group if r["code"].startswith("taichi")), None)
+        for r in group:
             if not r.get("particle_steps_per_s"):
-                lines.append(f"| {dx:g} | {r['code']} | | | | | | {r['status']} | | |")
+                lines.append(f"| {dx:g} | {end:g} | {r['code']} | | | | | | {r['status']} | | |")
                 continue
             ratio = (ours["particle_steps_per_s"] / r["particle_steps_per_s"]
                      if ours and r is not ours and ours.get("particle_steps_per_s") else None)
             p1 = r.get("p1") or {}
-            lines.append(f"| {dx:g} | {r['code']} | {r['fluid']} / {r['walls']} | {r['steps']} | "
-                         f"{r['loop_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
-                         f"{_f(ratio, '{:.1f}×')} | {_f(p1.get('first_peak_error'), '{:+.0%}')} | "
+            lines.append(f"| {dx:g} | {end:g} | {r['code']} | {r['fluid']} / {r['walls']} | "
+                         f"{r['steps']} | {r['loop_s']:.1f} | "
+                         f"{r['particle_steps_per_s'] / 1e6:.2f} | {_f(ratio, '{:.1f}×')} | "
+                         f"{_f(p1.get('first_peak_error'), '{:+.0%}')} | "
                          f"{_f(p1.get('plateau_error'), '{:+.0%}')} | "
                          f"{_f(p1.get('rmse_window'), '{:.3f}')} |")
     ours = [r for r in rows if r["code"].startswith("taichi") and r.get("p1")]
     theirs = [r for r in rows if not r["code"].startswith("taichi") and r.get("p1")]
     if ours and theirs:
-        lines += ["", "Time to solution: for each PySPH run, the cheapest taichi-sph run whose "
-                  "P1 RMSE is at most PySPH's.", "",
+        lines += ["", "Time to solution: for each whole PySPH run, the cheapest taichi-sph run "
+                  "whose P1 RMSE is at most PySPH's.", "",
                   "| PySPH run | its P1 RMSE, loop s | taichi-sph run | its P1 RMSE, loop s | "
                   "time ratio |", "|---|---|---|---|---|"]
         for r in theirs:
@@ -462,9 +476,14 @@ def peers_table(path: Path) -> list[str]:
             best = min(good, key=lambda o: o["loop_s"]) if good else None
             lines.append(f"| Δx = {r['dx']:g} | {r['p1']['rmse_window']:.3f}, {r['loop_s']:.1f} | "
                          + (f"Δx = {best['dx']:g} | {best['p1']['rmse_window']:.3f}, "
-                            f"{best['loop_s']:.1f} | {r['loop_s'] / best['loop_s']:.1f}× faster |"
+                            f"{best['loop_s']:.1f} | {_speedup(r['loop_s'] / best['loop_s'])} |"
                             if best else "none as good | | |"))
     return lines + [""]
+
+
+def _speedup(ratio: float) -> str:
+    """A time ratio as taichi-sph's: "3.6× faster", or below 1 "1.3× slower"."""
+    return f"{ratio:.1f}× faster" if ratio >= 1.0 else f"{1.0 / ratio:.1f}× slower"
 
 
 def figure(case: Case, rows: list[dict], path: Path) -> Path | None:
