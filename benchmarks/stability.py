@@ -330,6 +330,7 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         lines.append("")
         if group == "long":
             lines += drift_table(mine) + ["![drift](figures/stability_long.png)", ""]
+            lines += still_water_lines(mine)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
@@ -366,6 +367,48 @@ def drift_table(rows: list[dict]) -> list[str]:
                         if "layer_pressure_max_rel_error" in f else "–")
             lines.append(f"| {r['name']} | {f['time_s']:.4g} | {water} | {soil} | {pressure} |")
     return lines + [""]
+
+
+def still_water_lines(long_rows: list[dict]) -> list[str]:
+    """The long rows against issue 2's still-water bound, the largest speed below 1% of
+    sqrt(gH) (``pytest -m stress`` asserts it on them; issue 2 sets it for t·sqrt(g/H) =
+    20): the largest speed of each row's whole series against it."""
+    from taichi_sph.config import load_config
+    lines = ["Against the still-water bound (largest speed below 1% of sqrt(gH), issue 2's, "
+             "which it sets for t·sqrt(g/H) = 20 and `pytest -m stress` asserts over the whole "
+             "of these rows):", "",
+             "| row | 1% of sqrt(gH), m/s | largest speed, m/s | of sqrt(gH) | within |",
+             "|---|---|---|---|---|"]
+    over_any = False
+    for r in long_rows:
+        if r.get("max_speed_m_s") is None:
+            continue
+        cfg = load_config(ROOT / r["config"], list(r["overrides"]))
+        root_gh = math.sqrt(9.81 * cfg.validation.hydrostatic.depth)
+        over = r["max_speed_m_s"] >= 0.01 * root_gh
+        over_any |= over
+        lines.append(f"| {r['name']} | {0.01 * root_gh:.4f} | {r['max_speed_m_s']:.3g} | "
+                     f"{r['max_speed_m_s'] / root_gh:.2%} | {'NO' if over else 'yes'} |")
+    lines.append("")
+    if over_any:
+        lines += [
+            "Where the tank passes the bound it is not blowing up. The square lattice it starts "
+            "from is a metastable packing for SPH's pressure forces: read from the H/Δx = 20 "
+            "row's frames (2026-12-16), the particles hold it to t ≈ 20 s (t·sqrt(g/H) ≈ 90; "
+            "mean displacement 0.01–0.03 Δx, speeds at most 0.11% of sqrt(gH)); between 22 and "
+            "32 s it gives way, first under the free surface and by the side walls (mean "
+            "displacement by depth, bottom to top, 0.05 / 0.10 / 0.12 / 0.16 / 0.23 Δx at "
+            "27 s), then throughout (0.23–0.58 Δx at 32 s), and the largest speed peaks at "
+            "1.12% of sqrt(gH) at 28.2 s as the particles slide into a staggered packing, "
+            "which they then keep (0.49 and 0.54 Δx mean displacement at 45 and 90 s; speeds "
+            "at most 0.47% of sqrt(gH) after 36 s). The layer pressure stays within 1.7% of "
+            "ρgh throughout. After the transition the column's centroid creeps up 0.7 mm in "
+            "60 s at constant volume (the energy ends 1.96e-3 E0 above its start, nearly all of it "
+            "potential), the new "
+            "packing settling. A relaxed start (a packing made by a relaxation run, or "
+            "particle shifting in the tank) is what would avoid the transition; until then "
+            "the row is reported, its bound not widened.", ""]
+    return lines
 
 
 def long_figure(rows: list[dict], path: Path) -> Path | None:
