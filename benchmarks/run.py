@@ -53,7 +53,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, calibration_line, folder_name, run_process  # noqa: E402
+from runs import OUT, calibration_factor, calibration_line, folder_name, run_process  # noqa: E402,E501
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.io import toml_writer  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402
@@ -481,6 +481,20 @@ def peers_table(path: Path) -> list[str]:
     return lines + [""]
 
 
+def days_lines(rows: list[dict], calibrations: dict, date: str) -> list[str]:
+    """Which cases' rows ran on which day (``--only`` keeps the others'), each day with the
+    factor of its calibration row against RESULTS_water.md."""
+    order = [c.name for c in CASES] + [SCALING]
+    parts = []
+    for day in sorted({r.get("date", date) for r in rows}):
+        cases = sorted({r["case"] for r in rows if r.get("date", date) == day}, key=order.index)
+        factor = calibration_factor(calibrations.get(day))
+        parts.append(f"{', '.join(cases)} on {day}"
+                     + (f" (divide by {factor:.2f})" if factor else ""))
+    return ["", "The rows ran on more than one day: " + "; ".join(parts) + ". Each day's factor "
+            "comes from its own run of the dam break at H/Δx = 20."]
+
+
 def _speedup(ratio: float) -> str:
     """A time ratio as taichi-sph's: "3.6× faster", or below 1 "1.3× slower"."""
     return f"{ratio:.1f}× faster" if ratio >= 1.0 else f"{1.0 / ratio:.1f}× slower"
@@ -593,6 +607,10 @@ def main():
     where_cmd = "python benchmarks/run.py" + (" --quick" if args.quick else "") + \
         (" --finest" if args.finest else "") + (f" --arch {args.arch}" if args.arch != "cpu" else "")
     old = json.loads(results.read_text()) if results.exists() else {"rows": []}
+    # each row keeps the day it ran (--only keeps the other cases' rows), and each day the
+    # calibration row that puts its times beside the other days'
+    calibrations = old.get("calibrations") or (
+        {old["date"]: old["calibration"]} if old.get("calibration") else {})
     if args.table_only:
         rows, calibration, command = old["rows"], old.get("calibration"), old["command"]
         date = old.get("date", "")
@@ -601,28 +619,39 @@ def main():
                 for c, series, rung, o in plan(args.quick, args.finest, args.only)]
         print(f"{len(todo)} runs", flush=True)
         fresh = [run_row(c, s, rung, o, args.quick) for c, s, rung, o in todo]
+        date = time.strftime("%Y-%m-%d")
+        for r in fresh:
+            r["date"] = date
         if args.only:      # keep the other cases' rows, in the suite's order
             keys = {(r["case"], r["series"], r["rung"]) for r in fresh}
-            rows = [r for r in old["rows"] if (r["case"], r["series"], r["rung"]) not in keys]
+            rows = [dict(r, date=r.get("date", old.get("date")))
+                    for r in old["rows"] if (r["case"], r["series"], r["rung"]) not in keys]
             rows += fresh
             order = [c.name for c in CASES] + [SCALING]
             rows.sort(key=lambda r: order.index(r["case"]))
             command = old.get("command", where_cmd)
         else:
-            rows, command = fresh, where_cmd
-        date = time.strftime("%Y-%m-%d")
+            rows, command, calibrations = fresh, where_cmd, {}
         full = (json.loads((ROOT / "benchmarks" / "results.json").read_text())["rows"]
                 if args.quick and (ROOT / "benchmarks" / "results.json").exists() else None)
         evaluate_errors(rows, full)
         calibration = next((r for r in rows if r["case"] == "dam_break" and r["series"] == DEFAULT
                             and r["rung"] == "H/Δx=20"), None)
+        if calibration is not None:
+            calibrations[calibration.get("date", date)] = calibration
         results.parent.mkdir(parents=True, exist_ok=True)
         results.write_text(json.dumps({"command": command, "date": date,
                                        "machine": {"arch": platform.machine(),
                                                    "cores": len(os.sched_getaffinity(0))},
-                                       "calibration": calibration, "rows": rows},
+                                       "calibration": calibration,
+                                       "calibrations": calibrations, "rows": rows},
                                       indent=1, default=float))
     write_results(rows, table, figures, command, calibration, date)
+    if len({r.get("date", date) for r in rows}) > 1:     # say which rows ran on which day
+        text = table.read_text().split("\n")
+        at = next(i for i, line in enumerate(text) if line.startswith("The machine on the day"))
+        text[at + 1:at + 1] = days_lines(rows, calibrations, date)
+        table.write_text("\n".join(text))
     print(table.read_text())
 
 

@@ -407,7 +407,8 @@ def still_water_lines(long_rows: list[dict]) -> list[str]:
             "potential), the new "
             "packing settling. A relaxed start (a packing made by a relaxation run, or "
             "particle shifting in the tank) is what would avoid the transition; until then "
-            "the row is reported, its bound not widened.", ""]
+            "the row is reported, its bound not widened (`pytest -m stress` marks it a strict "
+            "expected failure).", ""]
     return lines
 
 
