@@ -67,6 +67,11 @@ def p1_errors(t: np.ndarray, p: np.ndarray) -> dict:
                                     sim_P_unfiltered=P, rmse_interval=RMSE_T)
 
 
+def _whole(end: float) -> bool:
+    """Whether a run of ``end`` s is the whole dam break, so that its P1 is judged."""
+    return end >= END_T - 1e-9
+
+
 def run_pysph(python: Path, dx: float, threads: int, end: float = END_T) -> dict:
     out = OUT / "peers" / f"pysph_dx={dx:g}_t={end:g}"
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
@@ -78,11 +83,11 @@ def run_pysph(python: Path, dx: float, threads: int, end: float = END_T) -> dict
     (out / "peers.log").parent.mkdir(parents=True, exist_ok=True)
     (out / "peers.log").write_text(proc.stdout + proc.stderr)
     timing_path = out / "timing.json"
+    code = f"PySPH 1.0b2, δ-SPH, PEC, OpenMP {threads} threads"
     if proc.returncode != 0 or not timing_path.exists():
         log = proc.stdout + proc.stderr
         diverged = "Particles are probably diverging" in log
-        return {"code": f"PySPH 1.0b2, δ-SPH, PEC, OpenMP {threads} threads", "dx": dx,
-                "end_time_s": end,
+        return {"code": code, "dx": dx, "end_time_s": end,
                 "status": ("diverged (PySPH: 'particles are probably diverging', then its "
                            "neighbour search gave up)" if diverged else
                            f"failed (exit {proc.returncode})"),
@@ -90,15 +95,14 @@ def run_pysph(python: Path, dx: float, threads: int, end: float = END_T) -> dict
     timing = json.loads(timing_path.read_text())
     probe = np.loadtxt(out / "probe_P1.csv", delimiter=",", skiprows=1)
     rate = timing["fluid"] * timing["steps_timed"] / timing["loop_s"]
-    return {"code": f"PySPH 1.0b2, δ-SPH, PEC, OpenMP {threads} threads", "dx": dx,
-            "end_time_s": end,
+    return {"code": code, "dx": dx, "end_time_s": end,
             "status": "completed" if timing["simulated_s"] >= end - 1e-6 else
             f"stopped at t = {timing['simulated_s']:.3g} s",
             "fluid": timing["fluid"], "walls": timing["walls"], "steps": timing["steps"],
             "loop_s": timing["loop_s"], "process_s": wall, "simulated_s": timing["simulated_s"],
             "particle_steps_per_s": rate,
             "p1": (p1_errors(probe[:, 0], probe[:, 1])
-                   if end >= END_T - 1e-9 and len(probe) > 10 else None)}
+                   if _whole(end) and len(probe) > 10 else None)}
 
 
 def run_taichi_sph(dx: float, end: float = END_T) -> dict:
@@ -112,7 +116,7 @@ def run_taichi_sph(dx: float, end: float = END_T) -> dict:
             "loop_s": s["wall_time_s"]["run"], "process_s": wall,
             "simulated_s": s["simulated_time_s"],
             "particle_steps_per_s": s["particle_steps_per_s"],
-            "p1": s["metrics"].get("probes", {}).get("P1") if end >= END_T - 1e-9 else None}
+            "p1": s["metrics"].get("probes", {}).get("P1") if _whole(end) else None}
 
 
 def main():
@@ -138,13 +142,9 @@ def main():
     path = ROOT / "benchmarks" / "results_peers.json"
     kept = []                   # rows of earlier commands at other (spacing, end time)
     if path.exists():
-        old = json.loads(path.read_text())
-        fresh = {(r["dx"], r.get("end_time_s", END_T)) for r in rows}
-        kept = [r for r in old["rows"] if (r["dx"], r.get("end_time_s", END_T)) not in fresh]
-        for r in kept:
-            r.setdefault("end_time_s", END_T)
-            r.setdefault("date", old["date"])
-            r.setdefault("command", old.get("command"))
+        fresh = {(r["dx"], r["end_time_s"]) for r in rows}
+        kept = [r for r in json.loads(path.read_text())["rows"]
+                if (r["dx"], r["end_time_s"]) not in fresh]
     today = time.strftime("%Y-%m-%d")
     for r in rows:
         r["date"], r["command"] = today, command

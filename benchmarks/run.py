@@ -424,8 +424,8 @@ def peers_table(path: Path) -> list[str]:
                 "benchmarks/results_peers.json, which this table reads.", ""]
     data = json.loads(path.read_text())
     rows = [r for r in data["rows"] if r.get("particle_steps_per_s")]
-    commands = ", ".join(f"`{c}`" for c in data.get("commands", [data.get("command")]))
-    dates = ", ".join(sorted({r.get("date", data["date"]) for r in data["rows"]}))
+    commands = ", ".join(f"`{c}`" for c in data["commands"])
+    dates = ", ".join(sorted({r["date"] for r in data["rows"]}))
     lines = ["## Against PySPH", "",
              f"{commands} on {dates}: the paper's dam break in taichi-sph and the same scene in "
              "PySPH 1.0b2 (benchmarks/pysph_dam_break.py: same column, tank, spacing, "
@@ -448,7 +448,7 @@ def peers_table(path: Path) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     groups: dict[tuple, list[dict]] = {}
     for r in data["rows"]:
-        groups.setdefault((r["dx"], r.get("end_time_s", 1.75)), []).append(r)
+        groups.setdefault((r["dx"], r["end_time_s"]), []).append(r)
     for (dx, end), group in groups.items():
         ours = next((r for r in group if r["code"].startswith("taichi")), None)
         for r in group:
@@ -550,7 +550,7 @@ def _arch(rows: list[dict]) -> str:
 
 
 def write_results(rows: list[dict], table: Path, figures: Path, command: str,
-                  calibration: dict | None, date: str) -> None:
+                  calibration: dict | None, calibrations: dict, date: str) -> None:
     arch = _arch(rows)
     lines = ["# Benchmark results: the suite", "",
              f"Written by `{command}` on {date}, {platform.machine()}, "
@@ -563,6 +563,8 @@ def write_results(rows: list[dict], table: Path, figures: Path, command: str,
              f"(`{figures.relative_to(ROOT)}/`). The studies behind each case are in "
              "RESULTS_water.md, RESULTS_soil.md, RESULTS_coupled.md and RESULTS_jets.md."]
     lines += calibration_line(calibration)
+    if len({r.get("date", date) for r in rows}) > 1:     # say which rows ran on which day
+        lines += days_lines(rows, calibrations, date)
     if "cuda" not in arch:
         lines += ["", "**On a GPU:** no GPU was available to the session that wrote this table "
                   "(the device tool lent none), so there is no GPU row. "
@@ -609,8 +611,7 @@ def main():
     old = json.loads(results.read_text()) if results.exists() else {"rows": []}
     # each row keeps the day it ran (--only keeps the other cases' rows), and each day the
     # calibration row that puts its times beside the other days'
-    calibrations = old.get("calibrations") or (
-        {old["date"]: old["calibration"]} if old.get("calibration") else {})
+    calibrations = old.get("calibrations", {})
     if args.table_only:
         rows, calibration, command = old["rows"], old.get("calibration"), old["command"]
         date = old.get("date", "")
@@ -646,12 +647,7 @@ def main():
                                        "calibration": calibration,
                                        "calibrations": calibrations, "rows": rows},
                                       indent=1, default=float))
-    write_results(rows, table, figures, command, calibration, date)
-    if len({r.get("date", date) for r in rows}) > 1:     # say which rows ran on which day
-        text = table.read_text().split("\n")
-        at = next(i for i, line in enumerate(text) if line.startswith("The machine on the day"))
-        text[at + 1:at + 1] = days_lines(rows, calibrations, date)
-        table.write_text("\n".join(text))
+    write_results(rows, table, figures, command, calibration, calibrations, date)
     print(table.read_text())
 
 

@@ -87,13 +87,16 @@ def merge_rows(results: Path, fresh: list[dict], order: list[str]) -> list[dict]
 CALIBRATION_CASE = "dam_break H/dx=20"
 
 
+def _water_calibration_row() -> dict | None:
+    """The water dam break at H/Δx = 20 in results_water.json, every day's yardstick."""
+    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
+    return next((r for r in water if r["case"] == CALIBRATION_CASE), None)
+
+
 def calibration_factor(calibration: dict | None) -> float | None:
     """The day's run time of the water dam break at H/Δx = 20 over its row in
     results_water.json (``calibration_line``'s factor), None without either."""
-    if not calibration:
-        return None
-    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
-    ref = next((r for r in water if r["case"] == CALIBRATION_CASE), None)
+    ref = _water_calibration_row() if calibration else None
     return calibration["run_s"] / ref["run_s"] if ref else None
 
 
@@ -101,10 +104,7 @@ def calibration_line(calibration: dict | None) -> list[str]:
     """How fast this machine ran the water dam break at H/Δx = 20 (``calibration``: a row
     with steps, run_s and particle_steps_per_s) against its row in results_water.json: the
     factor that puts a table measured on a slower or faster day beside the others."""
-    if not calibration:
-        return []
-    water = json.loads((ROOT / "benchmarks" / "results_water.json").read_text())
-    ref = next((r for r in water if r["case"] == CALIBRATION_CASE), None)
+    ref = _water_calibration_row() if calibration else None
     if ref is None:
         return []
     return ["", f"The machine on the day: the water dam break at H/Δx = 20 ran "

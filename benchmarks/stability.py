@@ -369,11 +369,18 @@ def drift_table(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def still_water_bound(config: str, overrides) -> float:
+    """Issue 2's still-water bound for a row's scene: 1% of sqrt(g H), H the depth its
+    [validation.hydrostatic] names."""
+    from taichi_sph.config import load_config
+    cfg = load_config(ROOT / config, list(overrides))
+    return 0.01 * math.sqrt(9.81 * cfg.validation.hydrostatic.depth)
+
+
 def still_water_lines(long_rows: list[dict]) -> list[str]:
     """The long rows against issue 2's still-water bound, the largest speed below 1% of
     sqrt(gH) (``pytest -m stress`` asserts it on them; issue 2 sets it for t·sqrt(g/H) =
     20): the largest speed of each row's whole series against it."""
-    from taichi_sph.config import load_config
     lines = ["Against the still-water bound (largest speed below 1% of sqrt(gH), issue 2's, "
              "which it sets for t·sqrt(g/H) = 20 and `pytest -m stress` asserts over the whole "
              "of these rows):", "",
@@ -383,12 +390,11 @@ def still_water_lines(long_rows: list[dict]) -> list[str]:
     for r in long_rows:
         if r.get("max_speed_m_s") is None:
             continue
-        cfg = load_config(ROOT / r["config"], list(r["overrides"]))
-        root_gh = math.sqrt(9.81 * cfg.validation.hydrostatic.depth)
-        over = r["max_speed_m_s"] >= 0.01 * root_gh
+        bound = still_water_bound(r["config"], r["overrides"])
+        over = r["max_speed_m_s"] >= bound
         over_any |= over
-        lines.append(f"| {r['name']} | {0.01 * root_gh:.4f} | {r['max_speed_m_s']:.3g} | "
-                     f"{r['max_speed_m_s'] / root_gh:.2%} | {'NO' if over else 'yes'} |")
+        lines.append(f"| {r['name']} | {bound:.4f} | {r['max_speed_m_s']:.3g} | "
+                     f"{0.01 * r['max_speed_m_s'] / bound:.2%} | {'NO' if over else 'yes'} |")
     lines.append("")
     if over_any:
         lines += [

@@ -6,7 +6,6 @@ the long rows are held to the still-water speed bound too (the tank's lattice tr
 strict expected failure there: STABILITY.md)."""
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -15,7 +14,6 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
 import stability  # noqa: E402
-from taichi_sph.config import load_config  # noqa: E402
 
 ROWS = stability.matrix()
 QUICK_TIMEOUT_S = 600.0
@@ -58,8 +56,7 @@ def test_still_water_stays_below_one_percent_of_sqrt_gh(stress, tmp_path_factory
     """The long rows held to issue 2's still-water bound over their whole run: the largest
     speed below 1% of sqrt(gH) (displacement: tabled in STABILITY.md)."""
     row = _run(stress, tmp_path_factory)
-    cfg = load_config(stability.ROOT / stress.config, list(stress.overrides))
-    assert row["max_speed_m_s"] < 0.01 * math.sqrt(9.81 * cfg.validation.hydrostatic.depth)
+    assert row["max_speed_m_s"] < stability.still_water_bound(stress.config, stress.overrides)
 
 
 @pytest.mark.stress
