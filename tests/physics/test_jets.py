@@ -9,7 +9,8 @@ from taichi_sph.config import load_config
 from taichi_sph.driver import run_case
 from taichi_sph.validation.cases import read_csv
 
-pytestmark = pytest.mark.physics
+# one worker for the module: its fixtures run once (pytest-xdist, --dist loadgroup)
+pytestmark = [pytest.mark.physics, pytest.mark.xdist_group("jets")]
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,9 @@ _RUNS: dict[str, dict] = {}      # each row runs once a session, for both tests 
 
 
 def _param(s: stability.Stress, known_failure: str | None = None):
-    marks = [pytest.mark.physics] + ([] if s.quick else [pytest.mark.stress])
+    # a row's two tests on one worker, so that it runs once (pytest-xdist, --dist loadgroup)
+    marks = [pytest.mark.physics, pytest.mark.xdist_group(s.name)] + (
+        [] if s.quick else [pytest.mark.stress])
     if known_failure:
         marks.append(pytest.mark.xfail(strict=True, reason=known_failure))
     return pytest.param(s, id=s.name, marks=marks)
