@@ -1,9 +1,9 @@
 """The stress suite (benchmarks/stability.py), row by row: each run either reaches its end
 with bounded energy or stops with the instability message and its last frame kept, never a
-silent NaN or a hang. ``pytest -m stress`` runs every row (about 30 min); the rows marked
-quick run in the default suite. The time-step sweep's margin is asserted over its rows, and
-the long rows are held to the still-water speed bound too (the tank's lattice transition is a
-strict expected failure there: STABILITY.md)."""
+silent NaN or a hang. ``pytest -m stress`` runs every row (20 min on two workers on a slow
+day here); the rows marked quick run in the default suite. The time-step sweep's margin is
+asserted over its rows, and the long rows are held to the still-water speed bound too (the
+tank's lattice transition is a strict expected failure there: STABILITY.md)."""
 from __future__ import annotations
 
 import sys
