@@ -13,8 +13,8 @@ each code runs it.
 After every step it samples P1, the Buchner sensor's face on the right wall (x = 3.22 m,
 y = 0.070–0.160 m, ten points), as taichi-sph's probe does: the Shepard mean of the water's
 pressure within 2h of each point, the ten averaged, over the particles within 2h of the wall
-only (over all of them the probe took a quarter of PySPH's run time). It writes PROBE_CSV (time, P1 in Pa) and
-TIMING_JSON (steps, fluid particles, the stepping loop's wall time from the end of the first
+only (over all of them the probe took a quarter of PySPH's run time). It writes PROBE_CSV
+(time, P1 in Pa) and TIMING_JSON (steps, fluid particles, the stepping loop's wall time from the end of the first
 step, so that compiling is left out).
 
     python pysph_dam_break.py --openmp --dx 0.015 --tf 1.75 -d OUT --disable-output

@@ -230,6 +230,9 @@ def grain_config(quick: bool) -> str:
 SCALING = "scaling"
 SCALING_N = (10_000, 30_000, 100_000, 300_000, 1_000_000)
 
+# the suite's order of cases, in results.json and its tables
+CASE_ORDER = [c.name for c in CASES] + [SCALING]
+
 
 def scaling_config(quick: bool) -> str:
     """The dam break's water alone: no probes, validation or pictures."""
@@ -484,10 +487,10 @@ def peers_table(path: Path) -> list[str]:
 def days_lines(rows: list[dict], calibrations: dict, date: str) -> list[str]:
     """Which cases' rows ran on which day (``--only`` keeps the others'), each day with the
     factor of its calibration row against RESULTS_water.md."""
-    order = [c.name for c in CASES] + [SCALING]
     parts = []
     for day in sorted({r.get("date", date) for r in rows}):
-        cases = sorted({r["case"] for r in rows if r.get("date", date) == day}, key=order.index)
+        cases = sorted({r["case"] for r in rows if r.get("date", date) == day},
+                       key=CASE_ORDER.index)
         factor = calibration_factor(calibrations.get(day))
         parts.append(f"{', '.join(cases)} on {day}"
                      + (f" (divide by {factor:.2f})" if factor else ""))
@@ -628,8 +631,7 @@ def main():
             rows = [dict(r, date=r.get("date", old.get("date")))
                     for r in old["rows"] if (r["case"], r["series"], r["rung"]) not in keys]
             rows += fresh
-            order = [c.name for c in CASES] + [SCALING]
-            rows.sort(key=lambda r: order.index(r["case"]))
+            rows.sort(key=lambda r: CASE_ORDER.index(r["case"]))
             command = old.get("command", where_cmd)
         else:
             rows, command, calibrations = fresh, where_cmd, {}

@@ -409,9 +409,8 @@ def still_water_lines(long_rows: list[dict]) -> list[str]:
             "which they then keep (0.49 and 0.54 Δx mean displacement at 45 and 90 s; speeds "
             "at most 0.47% of sqrt(gH) after 36 s). The layer pressure stays within 1.7% of "
             "ρgh throughout. After the transition the column's centroid creeps up 0.7 mm in "
-            "60 s at constant volume (the energy ends 1.96e-3 E0 above its start, nearly all of it "
-            "potential), the new "
-            "packing settling. A relaxed start (a packing made by a relaxation run, or "
+            "60 s at constant volume (the energy ends 1.96e-3 E0 above its start, nearly all "
+            "of it potential), the new packing settling. A relaxed start (a packing made by a relaxation run, or "
             "particle shifting in the tank) is what would avoid the transition; until then "
             "the row is reported, its bound not widened (`pytest -m stress` marks it a strict "
             "expected failure).", ""]
