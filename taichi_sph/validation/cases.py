@@ -38,12 +38,17 @@ def _gravity(cfg: SceneConfig) -> float:
     return math.hypot(*cfg.numerics.gravity)
 
 
+def per_second_in_T(cfg: SceneConfig) -> float:
+    """sqrt(g/H), H the validation's reference height: T = t sqrt(g/H) is t times this."""
+    return math.sqrt(_gravity(cfg) / cfg.validation.reference_height)
+
+
 def normalised_probes(cfg: SceneConfig, run_dir: Path):
     """T = t sqrt(g/H) and P = p/(ρ g H) of every compared probe."""
     v = cfg.validation
     g, rho0, height = _gravity(cfg), cfg.materials.water.density, v.reference_height
     probes = read_csv(run_dir / "probes.csv")
-    t = probes["time_s"] * math.sqrt(g / height)
+    t = probes["time_s"] * per_second_in_T(cfg)
     column = {p.name: p.column for p in cfg.probes}
     out = {}
     for ref in v.probes:

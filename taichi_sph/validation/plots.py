@@ -8,12 +8,14 @@ leave the caller's matplotlib state alone.
 
 import pathlib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
+from matplotlib.ticker import ScalarFormatter
 from numpy.typing import ArrayLike
 
 Series = tuple[ArrayLike, ArrayLike]
@@ -33,11 +35,13 @@ def _new_axes(title: str, xlabel: str, ylabel: str) -> tuple[Figure, Axes]:
     return fig, ax
 
 
-def _save(fig: Figure, path: str | pathlib.Path) -> pathlib.Path:
-    """Write the figure as PNG at the validation resolution, creating the folder."""
+def _save(fig: Figure, path: str | pathlib.Path,
+          rect: tuple[float, float, float, float] | None = None) -> pathlib.Path:
+    """Write the figure as PNG at the validation resolution, creating the folder; the axes
+    are laid out within ``rect`` (figure fractions) where given, to leave room beside them."""
     out = pathlib.Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=rect)
     fig.savefig(out, format="png", dpi=_DPI)
     return out
 
@@ -147,6 +151,80 @@ def plot_convergence(
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")
     return _save(fig, path)
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """One setting's error at each resolution: ``x`` (H/Δx), ``y`` (the error), and where
+    known ``low``/``high``, the spread of the error over repeated runs (drawn as a bar), and
+    ``partial``, True where a run did not complete (its error covers the time before; drawn
+    hollow)."""
+    x: Sequence[float]
+    y: Sequence[float]
+    low: Sequence[float] | None = None
+    high: Sequence[float] | None = None
+    partial: Sequence[bool] | None = None
+
+
+def plot_error_ladders(
+    path: str | pathlib.Path,
+    panels: Sequence[tuple[str, str, Mapping[str, Ladder], tuple[float, float] | None]],
+    title: str,
+    x_label: str = r"$H/\Delta x$",
+) -> pathlib.Path:
+    """Signed errors against resolution, two panels a row: one panel (its title, its y label,
+    the settings' ladders, and the band the reference itself is known to, or None) per error
+    measure.
+
+    The x axis is logarithmic in base 2; zero is drawn, so a ladder that crosses it (an error
+    that changes sign as the resolution grows) is seen as such. Every ladder's arrays must have
+    one value per resolution. Returns the PNG path.
+    """
+    columns = min(len(panels), 2)
+    rows = -(-len(panels) // columns)
+    fig = Figure(figsize=(5.0 * columns, 3.6 * rows + 0.8))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, columns, squeeze=False).ravel()
+    for spare in axes[len(panels):]:
+        spare.set_visible(False)
+    colors: dict[str, str] = {}
+    for ax, (panel_title, y_label, ladders, band) in zip(axes, panels):
+        ax.set_title(panel_title, fontsize="medium")
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel(x_label)
+        ax.set_ylabel(y_label)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.axhline(0.0, color="k", linewidth=0.8)
+        if band is not None:
+            ax.axhspan(*band, color="0.8", alpha=0.6, label="the reference's own reading")
+        for label, ladder in ladders.items():
+            color = colors.setdefault(label, f"C{len(colors)}")    # one colour a setting
+            x, y = np.asarray(ladder.x, dtype=float), np.asarray(ladder.y, dtype=float)
+            arrays = {"low": ladder.low, "high": ladder.high, "partial": ladder.partial}
+            for name, values in arrays.items():
+                if values is not None and len(values) != x.size:
+                    raise ValueError(f"{label!r}: {len(values)} {name} values for {x.size} "
+                                     "resolutions")
+            if y.size != x.size:
+                raise ValueError(f"{label!r}: {y.size} errors for {x.size} resolutions")
+            ax.plot(x, y, marker="o", color=color, label=label)
+            if ladder.low is not None and ladder.high is not None:
+                low, high = np.asarray(ladder.low, float), np.asarray(ladder.high, float)
+                ax.errorbar(x, y, yerr=[y - low, high - y], fmt="none", ecolor=color,
+                            capsize=3)
+            if ladder.partial is not None and any(ladder.partial):
+                hollow = np.asarray(ladder.partial, dtype=bool)
+                ax.plot(x[hollow], y[hollow], linestyle="none", marker="o", markersize=9,
+                        markerfacecolor="white", markeredgecolor=color)
+        ax.set_xticks(sorted({v for lad in ladders.values() for v in lad.x}))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+    handles = {}
+    for ax in axes[:len(panels)]:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    fig.suptitle(title, fontsize="medium")
+    fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=2, fontsize="small")
+    return _save(fig, path, rect=(0.0, 0.08, 1.0, 1.0))     # the legend below the panels
 
 
 def _xy(points: ArrayLike | Series) -> tuple[np.ndarray, np.ndarray]:

@@ -235,6 +235,23 @@ def test_plots_write_png(tmp_path) -> None:
         assert len(data) > 1000 and data.startswith(b"\x89PNG\r\n\x1a\n")
 
 
+def test_error_ladders_write_png_and_name_a_ladder_of_the_wrong_length(tmp_path) -> None:
+    ladders = {"default": plots.Ladder([20, 40, 80, 160], [0.3, 0.2, 0.1, 0.05],
+                                       low=[0.25, 0.15, 0.05, 0.05],
+                                       high=[0.35, 0.25, 0.15, 0.05],
+                                       partial=[False, False, False, True]),
+               "records": plots.Ladder([40, 320], [-0.04, 0.01])}
+    path = plots.plot_error_ladders(tmp_path / "ladders.png",
+                                    [("peak", "relative error", ladders, (-0.01, 0.01)),
+                                     ("RMSE", "RMSE of P", ladders, None),
+                                     ("plateau", "relative error", ladders, None)], "ladders")
+    data = path.read_bytes()
+    assert len(data) > 1000 and data.startswith(b"\x89PNG\r\n\x1a\n")
+    short = {"short one": plots.Ladder([20, 40], [0.1, 0.05], low=[0.1], high=[0.1, 0.05])}
+    with pytest.raises(ValueError, match="'short one': 1 low values for 2 resolutions"):
+        plots.plot_error_ladders(tmp_path / "bad.png", [("peak", "error", short, None)], "bad")
+
+
 def test_slab_middle_reads_the_bottom_row_of_the_middle_only():
     from taichi_sph.validation.metrics import slab_middle
     dx = 0.01
