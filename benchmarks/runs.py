@@ -26,11 +26,13 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     cfg = load_config(ROOT / config, overrides)
     out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
     start = time.perf_counter()
+    until_unstable = None
     try:
         s = run_case(cfg, out, progress=False).summary
     except InstabilityError as err:        # a row of its own, not the end of the benchmark
         s = json.loads((out / "summary.json").read_text())
         print(f"{label}: {err}", flush=True)
+        until_unstable = metrics_until_unstable(cfg, out)
     row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
            "counts": s["counts"], "steps": s["steps"], "simulated_s": s["simulated_time_s"],
            "compile_s": s["wall_time_s"]["compile_and_first_step"],
@@ -38,9 +40,22 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
            "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
            "message": s.get("message", ""), "metrics": s["metrics"],
            "run_dir": str(out.relative_to(ROOT))}
+    if until_unstable is not None:
+        row["metrics_until_unstable"] = until_unstable
     print(f"{label}: {row['run_s']:.1f} s, {row['particle_steps_per_s'] / 1e6:.2f} M p-steps/s",
           flush=True)
     return cfg, row
+
+
+def metrics_until_unstable(cfg: SceneConfig, out: Path) -> dict | None:
+    """The case's metrics over what a run that went unstable wrote before it did (what
+    ``taichi-sph validate RUN_FOLDER`` reads), None where that is too little to read. Kept
+    apart from the row's ``metrics``, which stay empty for such a run."""
+    from taichi_sph.validation.cases import evaluate_run
+    try:
+        return evaluate_run(cfg, out)
+    except (ValueError, IndexError, KeyError, FileNotFoundError):
+        return None
 
 
 def folder_name(text: str) -> str:

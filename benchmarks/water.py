@@ -17,7 +17,9 @@ git), and tables wall time, particle-steps per second and the error against the 
   0.24 and 0.26 beside the default 0.25), for the default walls, for ghosts sampled at
   their own position, with particle shifting (R = 0.2 and 0), with the renormalised wall
   continuity, and with shifting and linear probes: what a single run's error can be
-  trusted to.
+  trusted to;
+- with ``--fine``, the dam break at H/Δx = 160 for the default and the renormalised wall
+  continuity: the ladder's fourth rung, what the errors settle to.
 
     python benchmarks/water.py            # everything (about 50 min on 2 cores)
     python benchmarks/water.py --quick    # H/Δx = 20, 40, default walls only (about 2 min),
@@ -25,8 +27,12 @@ git), and tables wall time, particle-steps per second and the error against the 
     python benchmarks/water.py --table-only   # rewrite RESULTS_water.md from the last results
     python benchmarks/water.py --only "linear probes"   # rerun the rows whose name holds
                                                        # the text, keep the others
+    python benchmarks/water.py --fine     # add H/Δx = 160 (default, renormalised wall
+                                          # continuity; about 25 min on the reference day)
 
-Writes benchmarks/RESULTS_water.md (committed) and benchmarks/results_water.json; --quick writes
+Writes benchmarks/RESULTS_water.md (committed), benchmarks/results_water.json and
+docs/dam_break_convergence.png (P1's errors at each resolution, beside Marrone et al. 2011's own
+records and the band Buchner's record is known to; drawn from the JSON alone); --quick writes
 benchmarks/out/RESULTS_water_quick.md and results_water_quick.json instead, so that a quick check
 leaves the committed table whole.
 """
@@ -35,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 import sys
 import time
 from pathlib import Path
@@ -113,10 +120,24 @@ def cases(quick: bool):
                         f"numerics.cfl={cfl}", *options])
 
 
+# The ladder's fourth rung, H/Δx = 160 (51 200 particles), one run each at C = 0.25 for the
+# default and the renormalised wall continuity: what the errors against Buchner settle to.
+# About 10–12 min each on the reference day, so not in the full run (``--fine``).
+FINE = 160
+FINE_OF = ("default walls", RENORMALISED)
+
+
+def fine_cases():
+    for of in FINE_OF:
+        yield (_dam_break_label(FINE, of), "configs/dam_break.toml",
+               [f"numerics.dx={0.6 / FINE!r}", "run.output_interval=0.25", *OPTIONS.get(of, [])])
+
+
 # Marrone et al. (2011)'s own δ-SPH records (a published simulation, stored with the
 # experiment), judged by the metrics our runs are judged by: the bar a δ-SPH code reaches.
 MARRONE = {"P1": "dam_break_pressure/trixiparticles_marrone2011_deltaSPH_P1_sim.csv",
            "P2": "dam_break_pressure/trixiparticles_marrone2011_deltaSPH_P2_sim.csv"}
+MARRONE_RUNS = (("h40", 40), ("h80", 80), ("h320", 320))   # their columns: H/Δx
 EXPERIMENT = {"P1": BUCHNER_P1,
               "P2": "dam_break_pressure/trixiparticles_buchner2002_P2.csv"}
 
@@ -146,7 +167,7 @@ def peer_rows(filter_T: float = 0.1) -> list[dict]:
     rows = [{"case": f"Marrone et al. 2011 δ-SPH, H/dx={n}",
              "probes": {probe: _judged(MARRONE[probe], "time", column, probe, filter_T)
                         for probe in ("P1", "P2")}}
-            for column, n in (("h40", 40), ("h80", 80), ("h320", 320))]
+            for column, n in MARRONE_RUNS]
     rows += [{"case": f"De Courcy et al. 2024, {label}",
               "probes": {"P1": _judged(path, "time", column, "P1", filter_T)}}
              for label, (path, column) in DE_COURCY.items()]
@@ -156,8 +177,32 @@ def peer_rows(filter_T: float = 0.1) -> list[dict]:
 def run_one(label, config, overrides):
     cfg, row = run_row(label, config, overrides)
     row.update(kernel=cfg.numerics.kernel, laminar_viscosity=cfg.numerics.laminar_viscosity,
-               water=row["counts"]["water"], walls=row["counts"]["walls"])
+               water=row["counts"]["water"], walls=row["counts"]["walls"],
+               date=time.strftime("%Y-%m-%d"))
     return row
+
+
+def _written_on(path: Path) -> str | None:
+    """The day in an existing table's first line ("Written by ... on YYYY-MM-DD"): the day of
+    the full run whose rows the table holds, kept when --only, --fine or --table-only rewrite it."""
+    if not path.exists():
+        return None
+    found = re.search(r" on (\d{4}-\d{2}-\d{2}),", path.read_text(encoding="utf-8"))
+    return found.group(1) if found else None
+
+
+def other_days_line(rows, day: str) -> list[str]:
+    """The rows that ran on another day than the table's (a row without a date ran on the
+    table's day), with their days: their times are those days' machine's."""
+    others = {}
+    for r in rows:
+        if r.get("date", day) != day:
+            others.setdefault(r["date"], []).append(r["case"])
+    if not others:
+        return []
+    return ["", "Rows run on another day than the table's (their times are that day's "
+            "machine's, which has run up to 3.4 times slower): " + "; ".join(f"{', '.join(f'`{c}`' for c in cases)} on {d}"
+                                     for d, cases in sorted(others.items())) + "."]
 
 
 def _f(x, fmt="{:.3f}"):
@@ -307,9 +352,114 @@ def wall_points_figure(rows, path: Path, n: int = 80) -> Path | None:
     return plot_pressure_panels(path, panels)
 
 
-def write_table(rows, path: Path, command: str):
+# The three digitisations of Buchner's P1 record (taichi_sph/reference/PROVENANCE.md); the
+# first is the one every error is read against.
+P1_DIGITISATIONS = (BUCHNER_P1, "dam_break_pressure/pysph_buchner2002_P1.csv",
+                    "dam_break_pressure/jaxsph_buchner2002_P1.csv")
+IMPACT_THRESHOLD = 0.1      # metrics.pressure_metrics' default: the impact is the first P >= 0.1
+
+
+def _sorted_record(relative: str) -> tuple[np.ndarray, np.ndarray]:
+    T, P = load_series(relative)
+    order = np.argsort(T, kind="stable")
+    return T[order], P[order]
+
+
+def experiment_bands() -> dict[str, tuple[float, float]]:
+    """What Buchner's record itself pins each P1 measure to, as an error against the
+    reference digitisation: for the impact, from the earliest digitised sample before any
+    digitisation's first P >= 0.1 to the latest sample at or after it (the record is sampled
+    about 0.02 apart on the rise, so the crossing lies somewhere between); for the first peak,
+    the plateau and the RMSE, the other digitisations read as if they were simulations."""
+    ref_T, ref_P = _sorted_record(BUCHNER_P1)
+    ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
+    before, after = [], []
+    readings = {"first_peak_error": [0.0], "plateau_error": [0.0], "rmse_window": [0.0]}
+    for relative in P1_DIGITISATIONS:
+        T, P = _sorted_record(relative)
+        i = int(np.flatnonzero((T >= 2.0) & (P >= IMPACT_THRESHOLD))[0])
+        before.append(T[i - 1])
+        after.append(T[i])
+        keep = np.concatenate([[True], np.diff(T) > 0])
+        judged = metrics.compare_pressure(T[keep], P[keep], ref_T, ref_P)
+        for key in readings:
+            readings[key].append(judged[key])
+    bands = {key: (min(v), max(v)) for key, v in readings.items()}
+    bands["impact_time_error"] = (min(before) - ref_impact, max(after) - ref_impact)
+    return bands
+
+
+def _ladder(rows_by_case, of: str, key: str, needs_T: float, per_second_in_T: float,
+            resolutions) -> "plots.Ladder | None":
+    """One setting's P1 ``key`` at each resolution it ran at (C = 0.25), with the spread over
+    C = 0.24–0.26 where those runs are there; a run that went unstable counts, marked, where
+    it reached ``needs_T`` (the end of the measure's window) before it did."""
+    from taichi_sph.validation import plots
+    x, y, low, high, partial = [], [], [], [], []
+    for n in resolutions:
+        row = rows_by_case.get(_dam_break_label(n, of)) or {}
+        read = row.get("metrics", {})
+        if row.get("status") == "unstable":
+            reached_T = row["simulated_s"] * per_second_in_T
+            read = (row.get("metrics_until_unstable") or {}) if reached_T >= needs_T else {}
+        p1 = read.get("probes", {}).get("P1")
+        if p1 is None or p1.get(key) is None or not np.isfinite(p1[key]):
+            continue
+        values = [p1[key]]
+        for cfl in SPREAD_CFL:
+            other = rows_by_case.get(_dam_break_label(n, of, cfl))
+            if other is not None and other["status"] == "completed":
+                values.append(other["metrics"]["probes"]["P1"][key])
+        x.append(n)
+        y.append(p1[key])
+        low.append(min(values))
+        high.append(max(values))
+        partial.append(row["status"] != "completed")
+    return plots.Ladder(x, y, low, high, partial) if x else None
+
+
+# The convergence figure's panels: the P1 measures the issue names, then the RMSE.
+# Each with the T its window ends at: a run that went unstable later still reads it.
+CONVERGENCE_MEASURES = (("impact_time_error", "P1 impact (first P ≥ 0.1)",
+                         "ΔT, simulation − experiment", 3.5),
+                        ("first_peak_error", "P1 first peak (T 2–3.5)", "relative error", 3.5),
+                        ("plateau_error", "P1 plateau (T 3.5–4.5)", "relative error", 4.5),
+                        ("rmse_window", "P1 RMSE (T 2–6.5)", "RMSE of P",
+                         metrics.RMSE_INTERVAL_T[1]))
+
+
+def convergence_figure(rows, path: Path) -> Path:
+    """P1's errors against Buchner at every resolution: the default and the renormalised wall
+    continuity (bars: the spread over C = 0.24–0.26; hollow: a run that went unstable, read
+    up to there), Marrone et al. 2011's own δ-SPH records, and the band that Buchner's record
+    itself is known to. Drawn from results_water.json and the stored records alone."""
+    from taichi_sph.validation import plots
+    from taichi_sph.validation.cases import per_second_in_T
+    by_case = {r["case"]: r for r in rows}
+    resolutions = (20, 40, 80, FINE)
+    T_per_s = per_second_in_T(load_config(ROOT / "configs/dam_break.toml"))
+    bands = experiment_bands()
+    marrone = {n: _judged(MARRONE["P1"], "time", column, "P1", 0.1) for column, n in MARRONE_RUNS}
+    panels = []
+    for key, title, y_label, needs_T in CONVERGENCE_MEASURES:
+        ladders = {}
+        for of, name in (("default walls", "default (the paper's model)"),
+                         (RENORMALISED, "renormalised wall continuity, shifting R = 0")):
+            ladder = _ladder(by_case, of, key, needs_T, T_per_s, resolutions)
+            if ladder is not None:
+                ladders[name] = ladder
+        ladders["Marrone et al. 2011 δ-SPH (records)"] = plots.Ladder(
+            list(marrone), [m[key] for m in marrone.values()])
+        panels.append((title, y_label, ladders, bands[key]))
+    return plots.plot_error_ladders(
+        path, panels, "Dam break P1 against Buchner 2002: the errors at each resolution\n"
+        "(bars: the spread over C = 0.24–0.26; hollow: a run that went unstable after the "
+        "measure's window, read up to there)")
+
+
+def write_table(rows, path: Path, command: str, day: str):
     lines = ["# Benchmark results: water", "",
-             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
+             f"Written by `{command}` on {day}, {platform.machine()}, "
              f"{len(__import__('os').sched_getaffinity(0))} cores, taichi 1.7.4 `ti.cpu`, f32. "
              "Wall time of the stepping loop; compile time (first step included) apart. "
              "Particle-steps/s count water particles only (walls are extra work). The soil's "
@@ -333,9 +483,19 @@ def write_table(rows, path: Path, command: str):
     for r in rows:
         m = r["metrics"]
         if r.get("status") == "unstable" and r["config"].endswith("dam_break.toml"):
-            lines.append(f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | "
-                         f"{r['compile_s']:.1f} | {r['run_s']:.1f} | – | "
-                         f"{r['message']} |" + " – |" * 8)
+            until = (r.get("metrics_until_unstable") or {}).get("probes")
+            if until is None:
+                lines.append(f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | "
+                             f"{r['compile_s']:.1f} | {r['run_s']:.1f} | – | "
+                             f"{r['message']} |" + " – |" * 8)
+                continue
+            lines.append(         # what it read before, with where it stopped
+                f"| {r['case']} ({r['message']}; read up to there) | {r['water']} / "
+                f"{r['walls']} | {r['steps']} | {r['compile_s']:.1f} | {r['run_s']:.1f} | "
+                f"{r['particle_steps_per_s'] / 1e6:.2f} | {_p1_cells(until['P1'])} | "
+                f"{_f(until['P2']['rmse_window'], '{:.3f}')} | "
+                f"{_energy(r['metrics_until_unstable']['energy'])} | "
+                f"{_point(until.get('P1_point'))} |")
             continue
         if "probes" not in m:
             continue
@@ -345,6 +505,7 @@ def write_table(rows, path: Path, command: str):
             f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | {_p1_cells(p1)} | "
             f"{_f(m['probes']['P2']['rmse_window'], '{:.3f}')} | "
             f"{_energy(m['energy'])} | {_point(m['probes'].get('P1_point'))} |")
+    lines += other_days_line(rows, day)
     lines += spread_table(rows)
     lines += force_table(rows)
     lines += converged_table(rows)
@@ -409,6 +570,9 @@ def main():
     ap.add_argument("--only", metavar="TEXT",
                     help="run only the cases whose name contains TEXT, replacing or adding "
                          "their rows in results_water.json and keeping the others")
+    ap.add_argument("--fine", action="store_true",
+                    help="run the dam break at H/Δx = 160 (default walls and the renormalised "
+                         "wall continuity), adding their rows to results_water.json")
     args = ap.parse_args()
     where = OUT if args.quick else ROOT / "benchmarks"
     results = where / ("results_water_quick.json" if args.quick else "results_water.json")
@@ -417,18 +581,26 @@ def main():
     where.mkdir(parents=True, exist_ok=True)
     if args.table_only:
         rows = json.loads(results.read_text())
-    elif args.only:
-        chosen = [c for c in cases(args.quick) if args.only in c[0]]
+    elif args.only or args.fine:
+        every = [*cases(args.quick), *fine_cases()]
+        chosen = ([c for c in every if args.only in c[0]] if args.only else list(fine_cases()))
         if not chosen:
             ap.error(f"--only {args.only!r}: no case's name contains it")
         rows = merge_rows(results, [run_one(*c) for c in chosen],
-                          [c[0] for c in cases(args.quick)])   # the benchmark's order kept
+                          [c[0] for c in every])   # the benchmark's order kept
     else:
         rows = [run_one(*c) for c in cases(args.quick)]
+        fine = {c[0] for c in fine_cases()}          # --fine's rows are kept, not rerun
+        if results.exists():
+            rows += [r for r in json.loads(results.read_text()) if r["case"] in fine]
         results.write_text(json.dumps(rows, indent=2, default=float))
-    write_table(rows, table, command)
+    day = time.strftime("%Y-%m-%d")
+    if args.table_only or args.only or args.fine:      # the full run's day stays the table's
+        day = _written_on(table) or day
+    write_table(rows, table, command, day)
     print(table.read_text())
     if not args.quick:
+        print(f"figure: {convergence_figure(rows, ROOT / 'docs' / 'dam_break_convergence.png')}")
         figure = wall_points_figure(rows, ROOT / "docs" / "dam_break_wall_points.png")
         print(f"figure: {figure}" if figure else "figure: the H/Δx = 80 run folders are not here")
 

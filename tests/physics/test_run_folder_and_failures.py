@@ -91,6 +91,12 @@ def test_unstable_run_stops_with_step_time_particle_and_keeps_its_output(tmp_pat
     assert list((out / "frames").glob("*_unstable.npz")) and list((out / "frames").glob("*_unstable.vtp"))
     assert (out / "series.csv").read_text().count("\n") > 2
     assert (out / "probes.csv").is_file()
+    again = cli("validate", str(out))     # what it wrote before it failed, read as any run's
+    assert again.returncode == 0, again.stderr
+    read = json.loads((out / "metrics.json").read_text())
+    assert set(read["probes"]) >= {"P1", "P2"}
+    count = summary["counts"]["water"]
+    assert read["energy"]["n_water_min"] == read["energy"]["n_water_max"] == count
 
 
 def test_bad_config_fails_before_taichi_starts(tmp_path, cli):

@@ -1,0 +1,33 @@
+"""benchmarks/water.py's convergence figure: the band that Buchner's record itself pins each
+P1 measure to, read from the three stored digitisations."""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+
+import water  # noqa: E402
+from taichi_sph.validation import metrics  # noqa: E402
+
+
+def test_every_digitisation_crosses_the_impact_threshold_inside_the_impact_band():
+    bands = water.experiment_bands()
+    low, high = bands["impact_time_error"]
+    ref_T, ref_P = water._sorted_record(water.BUCHNER_P1)
+    ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
+    for relative in water.P1_DIGITISATIONS:
+        T, P = water._sorted_record(relative)
+        impact = metrics.pressure_metrics(T, P)["impact_time"]
+        assert low < impact - ref_impact < high, relative
+    # the samples around the crossing are a few hundredths of T apart: the band is that wide
+    assert 0.01 < high - low < 0.06
+
+
+def test_the_digitisations_agree_on_the_peak_and_plateau_far_closer_than_the_runs_differ():
+    bands = water.experiment_bands()
+    for key in ("first_peak_error", "plateau_error"):
+        low, high = bands[key]
+        assert low <= 0.0 <= high and high - low < 0.01, (key, bands[key])
+    assert bands["rmse_window"][0] == 0.0 and 0.0 < bands["rmse_window"][1] < 0.1
+    assert all(np.isfinite(v) for band in bands.values() for v in band)
