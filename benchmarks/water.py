@@ -200,9 +200,10 @@ def other_days_line(rows, day: str) -> list[str]:
             others.setdefault(r["date"], []).append(r["case"])
     if not others:
         return []
+    days = [", ".join(f"`{case}`" for case in cases) + f" on {d}"
+            for d, cases in sorted(others.items())]
     return ["", "Rows run on another day than the table's (their times are that day's "
-            "machine's, which has run up to 3.4 times slower): " + "; ".join(f"{', '.join(f'`{c}`' for c in cases)} on {d}"
-                                     for d, cases in sorted(others.items())) + "."]
+            "machine's, which has run up to 3.4 times slower): " + "; ".join(days) + "."]
 
 
 def _f(x, fmt="{:.3f}"):
@@ -368,8 +369,8 @@ def _sorted_record(relative: str) -> tuple[np.ndarray, np.ndarray]:
 def experiment_bands() -> dict[str, tuple[float, float]]:
     """What Buchner's record itself pins each P1 measure to, as an error against the
     reference digitisation: for the impact, from the earliest digitised sample before any
-    digitisation's first P >= 0.1 to the latest sample at or after it (the record is sampled
-    about 0.02 apart on the rise, so the crossing lies somewhere between); for the first peak,
+    digitisation's first P >= 0.1 to the latest sample at or after it (the digitisations sample
+    the rise 0.02–0.04 apart, so the crossing lies somewhere between); for the first peak,
     the plateau and the RMSE, the other digitisations read as if they were simulations."""
     ref_T, ref_P = _sorted_record(BUCHNER_P1)
     ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
