@@ -92,8 +92,11 @@ def _dam_break_label(n: int, of: str = "default walls", cfl: float | None = None
     return label if cfl is None else f"{label}, C = {cfl}"
 
 
+DAM_BREAK_H = 0.6     # configs/dam_break.toml's water height: Δx = H / (H/Δx)
+
+
 def cases(quick: bool):
-    H = 0.6
+    H = DAM_BREAK_H
     ladder = [20, 40] if quick else [20, 40, 80]
     for n in ladder:
         yield (_dam_break_label(n), "configs/dam_break.toml",
@@ -130,7 +133,7 @@ FINE_OF = ("default walls", RENORMALISED)
 def fine_cases():
     for of in FINE_OF:
         yield (_dam_break_label(FINE, of), "configs/dam_break.toml",
-               [f"numerics.dx={0.6 / FINE!r}", "run.output_interval=0.25", *OPTIONS.get(of, [])])
+               [f"numerics.dx={DAM_BREAK_H / FINE!r}", "run.output_interval=0.25", *OPTIONS.get(of, [])])
 
 
 # Marrone et al. (2011)'s own δ-SPH records (a published simulation, stored with the
@@ -148,14 +151,21 @@ DE_COURCY = {"point 60 mm": ("dam_break_pressure/trixiparticles_decourcy2024_P3_
              "point 160 mm": ("dam_break_pressure/trixiparticles_decourcy2024_P4_sim.csv", "P4")}
 
 
-def _judged(relative: str, x: str, y: str, probe: str, filter_T: float) -> dict:
-    """compare_pressure of a stored simulated record against the experiment, after the
-    same running mean our runs get (stored records may hold repeated or unsorted T)."""
+def _record(relative: str, x: str | None = None, y: str | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """A stored record (T, P) sorted by T, the first of any repeated T kept (stored records
+    may hold repeated or unsorted T)."""
     T, P = load_series(relative, x, y)
     order = np.argsort(T, kind="stable")
     T, P = T[order], P[order]
     keep = np.concatenate([[True], np.diff(T) > 0])
-    T, P = T[keep], P[keep]
+    return T[keep], P[keep]
+
+
+def _judged(relative: str, x: str, y: str, probe: str, filter_T: float) -> dict:
+    """compare_pressure of a stored simulated record against the experiment, after the
+    same running mean our runs get."""
+    T, P = _record(relative, x, y)
     ref_T, ref_P = load_series(EXPERIMENT[probe])
     return metrics.compare_pressure(T, metrics.running_mean(T, P, filter_T), ref_T, ref_P,
                                     sim_P_unfiltered=P)
@@ -357,32 +367,23 @@ def wall_points_figure(rows, path: Path, n: int = 80) -> Path | None:
 # first is the one every error is read against.
 P1_DIGITISATIONS = (BUCHNER_P1, "dam_break_pressure/pysph_buchner2002_P1.csv",
                     "dam_break_pressure/jaxsph_buchner2002_P1.csv")
-IMPACT_THRESHOLD = 0.1      # metrics.pressure_metrics' default: the impact is the first P >= 0.1
-
-
-def _sorted_record(relative: str) -> tuple[np.ndarray, np.ndarray]:
-    T, P = load_series(relative)
-    order = np.argsort(T, kind="stable")
-    return T[order], P[order]
-
-
 def experiment_bands() -> dict[str, tuple[float, float]]:
     """What Buchner's record itself pins each P1 measure to, as an error against the
     reference digitisation: for the impact, from the earliest digitised sample before any
     digitisation's first P >= 0.1 to the latest sample at or after it (the digitisations sample
     the rise 0.02–0.04 apart, so the crossing lies somewhere between); for the first peak,
     the plateau and the RMSE, the other digitisations read as if they were simulations."""
-    ref_T, ref_P = _sorted_record(BUCHNER_P1)
+    ref_T, ref_P = _record(BUCHNER_P1)
     ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
     before, after = [], []
     readings = {"first_peak_error": [0.0], "plateau_error": [0.0], "rmse_window": [0.0]}
     for relative in P1_DIGITISATIONS:
-        T, P = _sorted_record(relative)
-        i = int(np.flatnonzero((T >= 2.0) & (P >= IMPACT_THRESHOLD))[0])
+        T, P = _record(relative)
+        i = int(np.flatnonzero((T >= metrics.PEAK_WINDOW_T[0])
+                               & (P >= metrics.IMPACT_THRESHOLD))[0])
         before.append(T[i - 1])
         after.append(T[i])
-        keep = np.concatenate([[True], np.diff(T) > 0])
-        judged = metrics.compare_pressure(T[keep], P[keep], ref_T, ref_P)
+        judged = metrics.compare_pressure(T, P, ref_T, ref_P)
         for key in readings:
             readings[key].append(judged[key])
     bands = {key: (min(v), max(v)) for key, v in readings.items()}
@@ -422,9 +423,11 @@ def _ladder(rows_by_case, of: str, key: str, needs_T: float, per_second_in_T: fl
 # The convergence figure's panels: the P1 measures the issue names, then the RMSE.
 # Each with the T its window ends at: a run that went unstable later still reads it.
 CONVERGENCE_MEASURES = (("impact_time_error", "P1 impact (first P ≥ 0.1)",
-                         "ΔT, simulation − experiment", 3.5),
-                        ("first_peak_error", "P1 first peak (T 2–3.5)", "relative error", 3.5),
-                        ("plateau_error", "P1 plateau (T 3.5–4.5)", "relative error", 4.5),
+                         "ΔT, simulation − experiment", metrics.PEAK_WINDOW_T[1]),
+                        ("first_peak_error", "P1 first peak (T 2–3.5)", "relative error",
+                         metrics.PEAK_WINDOW_T[1]),
+                        ("plateau_error", "P1 plateau (T 3.5–4.5)", "relative error",
+                         metrics.PLATEAU_T[1]),
                         ("rmse_window", "P1 RMSE (T 2–6.5)", "RMSE of P",
                          metrics.RMSE_INTERVAL_T[1]))
 
@@ -482,27 +485,20 @@ def write_table(rows, path: Path, command: str, day: str):
              "P2 RMSE | energy rise / E0: above E0, between samples | point 0.16 m: impact ΔT, RMSE |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        m = r["metrics"]
+        m, case = r["metrics"], r["case"]
         if r.get("status") == "unstable" and r["config"].endswith("dam_break.toml"):
-            until = (r.get("metrics_until_unstable") or {}).get("probes")
-            if until is None:
-                lines.append(f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | "
+            m = r.get("metrics_until_unstable") or {}
+            if "probes" not in m:
+                lines.append(f"| {case} | {r['water']} / {r['walls']} | {r['steps']} | "
                              f"{r['compile_s']:.1f} | {r['run_s']:.1f} | – | "
                              f"{r['message']} |" + " – |" * 8)
                 continue
-            lines.append(         # what it read before, with where it stopped
-                f"| {r['case']} ({r['message']}; read up to there) | {r['water']} / "
-                f"{r['walls']} | {r['steps']} | {r['compile_s']:.1f} | {r['run_s']:.1f} | "
-                f"{r['particle_steps_per_s'] / 1e6:.2f} | {_p1_cells(until['P1'])} | "
-                f"{_f(until['P2']['rmse_window'], '{:.3f}')} | "
-                f"{_energy(r['metrics_until_unstable']['energy'])} | "
-                f"{_point(until.get('P1_point'))} |")
-            continue
+            case += f" ({r['message']}; read up to there)"  # what it read, where it stopped
         if "probes" not in m:
             continue
         p1 = m["probes"]["P1"]
         lines.append(
-            f"| {r['case']} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
+            f"| {case} | {r['water']} / {r['walls']} | {r['steps']} | {r['compile_s']:.1f} | "
             f"{r['run_s']:.1f} | {r['particle_steps_per_s'] / 1e6:.2f} | {_p1_cells(p1)} | "
             f"{_f(m['probes']['P2']['rmse_window'], '{:.3f}')} | "
             f"{_energy(m['energy'])} | {_point(m['probes'].get('P1_point'))} |")

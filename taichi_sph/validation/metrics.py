@@ -58,12 +58,18 @@ def rmse(y: ArrayLike, y_ref: ArrayLike) -> float:
     return float(np.sqrt(np.mean((y_arr - ref_arr) ** 2)))
 
 
+# pressure_metrics' windows (in T) and impact threshold (in P), as the dam break reads them
+PLATEAU_T = (3.5, 4.5)
+IMPACT_THRESHOLD = 0.1
+PEAK_WINDOW_T = (2.0, 3.5)
+
+
 def pressure_metrics(
     T: ArrayLike,
     P: ArrayLike,
-    plateau: tuple[float, float] = (3.5, 4.5),
-    impact_threshold: float = 0.1,
-    peak_window: tuple[float, float] = (2.0, 3.5),
+    plateau: tuple[float, float] = PLATEAU_T,
+    impact_threshold: float = IMPACT_THRESHOLD,
+    peak_window: tuple[float, float] = PEAK_WINDOW_T,
 ) -> dict[str, float]:
     """Features of a normalised wall-pressure history P(T), T = t sqrt(g/H), P = p/(ρ g H).
 

@@ -14,10 +14,10 @@ from taichi_sph.validation import metrics  # noqa: E402
 def test_every_digitisation_crosses_the_impact_threshold_inside_the_impact_band():
     bands = water.experiment_bands()
     low, high = bands["impact_time_error"]
-    ref_T, ref_P = water._sorted_record(water.BUCHNER_P1)
+    ref_T, ref_P = water._record(water.BUCHNER_P1)
     ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
     for relative in water.P1_DIGITISATIONS:
-        T, P = water._sorted_record(relative)
+        T, P = water._record(relative)
         impact = metrics.pressure_metrics(T, P)["impact_time"]
         assert low < impact - ref_impact < high, relative
     # the samples around the crossing are a few hundredths of T apart: the band is that wide
