@@ -18,7 +18,8 @@ Four groups, each row a ``taichi-sph run`` in a process of its own:
   (the paper's 0.2 m × 0.1 m), 1, 2 and 3 (L = 0.1 m) collapsing from the back wall, at
   Δx = 5, 4 and 2.5 mm: the stress-free grains at the top of what stays by the wall are
   what creeps through a wall that only interpolates the soil's stress
-  (numerics.soil_wall_repulsion).
+  (numerics.soil_wall_repulsion), and whose density, held by nothing else, the continuity
+  drives towards zero (numerics.soil_density_diffusion).
 
 A row passes when it either runs to its end with bounded energy (no rise above 5% of its
 initial energy; with an inflow, no particle faster than twice the jet's speed plus free
@@ -378,7 +379,23 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         if group == "long":
             lines += drift_table(mine) + ["![drift](figures/stability_long.png)", ""]
             lines += still_water_lines(mine)
+        if group == "walls":
+            lines += [WALLS_NOTE, ""]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+WALLS_NOTE = (
+    "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm; "
+    "benchmarks/RESULTS_soil.md for the paper's case). Without the repulsive wall force a "
+    "grain passes the back wall's first ghost layer at t = 0.56 s. With it (D = 0.03, 0.1 "
+    "c_s0²) no grain crosses, but the run stops at t = 0.80–0.82 s: grains at the top of "
+    "what stays by the wall, stress-free under the tension cut, have had their density "
+    "driven by the continuity to 0.1–0.3 ρ_0 (at Δx = 2.5 mm below zero), and a neighbour "
+    "that takes stress again is thrown by its m_j σ/ρ² terms. In the paper's collapse the "
+    "same continuity spreads the density over 0.52–1.09 ρ_0 at Δx = 5 mm. A "
+    "Molteni–Colagrossi density diffusion among the soil (numerics.soil_density_diffusion, "
+    "δ = 0.1 with c_s0, the default since then) keeps it within 0.77–1.00 ρ_0 in the paper's "
+    "case, and both columns of aspect 3 then reach rest.")
 
 
 def sweep_margins(cfl_rows: list[dict]):

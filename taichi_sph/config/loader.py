@@ -305,6 +305,9 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
              source)
     _require(0 <= n.soil_wall_repulsion <= 10, "numerics.soil_wall_repulsion",
              n.soil_wall_repulsion, "D/c_s0² in [0, 10] (0: no repulsive wall force)", source)
+    _require(0 <= n.soil_density_diffusion <= 1, "numerics.soil_density_diffusion",
+             n.soil_density_diffusion, "δ in [0, 1] (0: no density diffusion in the soil)",
+             source)
     if n.water_wall == "adami2012":        # the mirror ghosts' own options, not the dummies'
         defaults = schema.NumericsConfig(dx=n.dx)
         for name in MIRROR_GHOST_KEYS:

@@ -189,6 +189,13 @@ class NumericsConfig:
         "c_s0²: the ghosts' interpolated stress cannot push soil that the return mapping has "
         "left stress-free, which then creeps through the wall; 0 turns it off. See "
         "benchmarks/RESULTS_soil.md", 0.1)
+    soil_density_diffusion: float = doc(
+        "δ of a Molteni–Colagrossi density diffusion among soil particles (E12's term with "
+        "the soil's c_s0, no hydrostatic part: the soil's density does not carry its "
+        "stress); 0 for none, the paper's soil. Soil that the return mapping leaves "
+        "stress-free has nothing else to hold its density, which the continuity can then "
+        "drive towards zero, and its neighbours' sums with it; see benchmarks/STABILITY.md",
+        0.1)
     stress_diffusion: StressDiffusion = doc(
         "stress diffusion in the soil (E24–E26, Feng et al. 2021): feng2021 (the paper's: "
         "diffuses each particle's stress towards its soil neighbours', less the geostatic "

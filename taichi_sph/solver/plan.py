@@ -157,6 +157,8 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
             terms.append(f"stress diffusion, {stress_diffusion} (E24–E27), "
                          + ("where the kernel is whole" if n.stress_diffusion_region == "interior"
                             else "everywhere"))
+        if n.soil_density_diffusion > 0:
+            terms.append("density diffusion among the soil (E12, Molteni & Colagrossi 2009)")
         if has_walls:
             terms.append("ghost walls (no slip" + (", Monaghan 1994's repulsive force"
                                                   if n.soil_wall_repulsion > 0 else "") + ")")

@@ -47,6 +47,8 @@ class SoilPhase:
         # numerics.soil_wall_repulsion: D / c_s0² of the walls' push on soil (0: none)
         self.repulsion = cfg.numerics.soil_wall_repulsion if plan.has_walls else 0.0
         self.repulsion_r0 = cfg.numerics.dx
+        # numerics.soil_density_diffusion: δ of E12's term among soil particles (0: none)
+        self.density_delta = cfg.numerics.soil_density_diffusion
         soil = cfg.materials.soil
         self.friction_angle, self.cohesion = soil.friction_angle, soil.cohesion
         self.params = ti.Struct.field({
@@ -217,6 +219,7 @@ class SoilPhase:
             grad_v = ti.Matrix.zero(self.real, 2, 2)
             diffusion = ti.Matrix.zero(self.real, 2, 2)
             diffusion_zz = 0.0
+            density_diffusion = 0.0
             shepard = sim.w(0.0, sim.h) * sp.mass[i] / rho_i    # Σ_j W_ij V_j, i included
             whole_kernel = True
             for dy in range(-sim.grid.reach, sim.grid.reach + 1):
@@ -236,6 +239,9 @@ class SoilPhase:
                                                   0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
                         acc -= mass_j * pi_ij * grad_w
                         grad_v += fluid.velocity_gradient_term(volume_j, -v_ij, grad_w)
+                        if ti.static(self.density_delta > 0.0):
+                            density_diffusion += fluid.delta_sph_term(
+                                rho_i, rho_j, 0.0, x_ij, r2, sim.h, volume_j, grad_w)
                         if ti.static(self.diffusion and self.interior_only):
                             shepard += sim.w(ti.sqrt(r2), sim.h) * volume_j
                         if ti.static(self.diffusion):
@@ -274,6 +280,8 @@ class SoilPhase:
                                                             sigma_i, cx, cy)
                 drho += drho_water
                 acc += acc_water
+            if ti.static(self.density_delta > 0.0):
+                drho += self.density_delta * sim.h * prm.sound_speed * density_diffusion
             strain_rate, spin = model.strain_rate_and_spin(grad_v)
             rate, rate_zz, lam = model.stress_rate(
                 sigma_i, sigma_zz_i, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,

@@ -42,21 +42,23 @@ def test_the_walls_push_stress_free_soil_back(tmp_path):
     """A column of the paper's soil twice as tall as wide (0.1 m × 0.2 m, Δx = 5 mm) against
     the back wall: the grains at the top of what stays by the wall are left stress-free by
     the tension cut, and ghosts that only interpolate the soil's stress cannot push them.
-    Without the repulsive wall force (numerics.soil_wall_repulsion = 0) one creeps through
-    the back wall and the run stops at t ≈ 0.64 s, naming it; with it (the default) the run
-    passes that time with every grain in front of the wall's face."""
+    Without the repulsive wall force (numerics.soil_wall_repulsion = 0) one is behind the
+    wall's face by t = 0.75 s (without the soil's density diffusion too it passes the first
+    ghost layer at t = 0.64 s and the run stops); with it (the default) every grain stays in
+    front of the face."""
     column = ["numerics.dx=0.005", "bodies.0.max=[0.1, 0.2]", "tank.max=[1.5, 0.35]",
               "domain.max=[1.52, 0.4]", "run.end_time=0.75", "run.output_interval=0.75"]
-    from taichi_sph.solver.simulation import InstabilityError
-    with pytest.raises(InstabilityError, match="through a wall") as failure:
-        _run(tmp_path, "configs/soil_collapse.toml",
-             [*column, "numerics.soil_wall_repulsion=0.0"], "off")
-    assert failure.value.phase == "soil" and failure.value.time < 0.7
-    off = json.loads((tmp_path / "off" / "summary.json").read_text())
-    assert off["status"] == "unstable"
+
+    def last_frame(name):
+        return np.load(sorted((tmp_path / name / "frames").glob("frame_*.npz"))[-1])
+
+    off = _run(tmp_path, "configs/soil_collapse.toml",
+               [*column, "numerics.soil_wall_repulsion=0.0"], "off")
+    assert off["status"] == "completed"
+    assert last_frame("off")["x"][:, 0].min() < 0.0
     on = _run(tmp_path, "configs/soil_collapse.toml", column, "on")
     assert on["status"] == "completed"
-    frame = np.load(sorted((tmp_path / "on" / "frames").glob("frame_*.npz"))[-1])
+    frame = last_frame("on")
     assert np.all(frame["x"][:, 0] > 0.0) and np.all(frame["x"][:, 1] > 0.0)
     assert on["metrics"]["energy"]["n_soil_min"] == on["metrics"]["energy"]["n_soil_max"] == 800
 
@@ -68,7 +70,8 @@ def test_the_soil_column_collapses_onto_buis_surface_and_comes_to_rest(tmp_path)
     within 0.30–0.38 m of the wall (Bui's profile: 0.32 m; 0.35 m here and at finer
     spacings: the simulated mass runs out further), the failure line within 3 spacings of
     Bui's on average, the floor holds (the lowest particle stays above a quarter spacing);
-    mass is exact and the energy never rises."""
+    mass is exact and the energy never rises. The soil's density stays within 30% below
+    ρ_0 and 1% above it in every frame (its density diffusion: without it 0.52–1.09 ρ_0)."""
     s = _run(tmp_path, "configs/soil_collapse.toml", ["numerics.dx=0.005"])
     assert s["status"] == "completed"
     m = s["metrics"]["soil_collapse"]
@@ -88,6 +91,9 @@ def test_the_soil_column_collapses_onto_buis_surface_and_comes_to_rest(tmp_path)
     np.testing.assert_array_equal(frame["erodible"], moved > 0.005)   # the paper's figure 9
     assert 0.2 < frame["erodible"].mean() < 0.9      # the slid mass, not the wedge
     assert np.all(frame["x"][:, 1] > 0.25 * 0.005) and np.all(frame["x"][:, 0] > 0)
+    for path in sorted((tmp_path / "run" / "frames").glob("frame_*.npz")):
+        rho = np.load(path)["rho"] / 2683.0
+        assert rho.min() > 0.7 and rho.max() < 1.01, path.name
 
 
 @pytest.mark.parametrize("diffusion, largest_move", [("feng2021", 0.5), ("none", 0.1)])
