@@ -339,7 +339,7 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
              "jet plus free fall over the domain) or stops with the instability message "
              "(step, time, particle, which check) and keeps its last frame at that time. "
              "`tests/stress/test_stability.py` asserts each (`pytest -m stress`; the quick "
-             "rows are in the default suite).", ""]
+             "rows are in the default suite).", "", GROUP_DAYS, ""]
     cfl = [r for r in rows if r["group"] == "cfl"]
     if cfl:
         lines += ["## The time step swept to failure", "",
@@ -384,14 +384,20 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
+# Which defaults each group's committed rows ran with (a group rerun by --group keeps the
+# others' rows): update it with the rows.
+GROUP_DAYS = ("The walls group ran on 2026-12-20 with the defaults of that day. The other "
+              "groups ran on 2026-12-16/17 with the defaults of then: the water's mirror "
+              "ghosts (now numerics.water_wall = \"mirror_ghosts\"), the soil without its wall "
+              "repulsion and density diffusion; they have not been rerun since.")
 WALLS_NOTE = (
-    "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm; "
-    "benchmarks/RESULTS_soil.md for the paper's case). Without the repulsive wall force a "
+    "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without the repulsive wall force a "
     "grain passes the back wall's first ghost layer at t = 0.56 s. With it (D = 0.03, 0.1 "
     "c_s0²) no grain crosses, but the run stops at t = 0.80–0.82 s: grains at the top of "
     "what stays by the wall, stress-free under the tension cut, have had their density "
     "driven by the continuity to 0.1–0.3 ρ_0 (at Δx = 2.5 mm below zero), and a neighbour "
-    "that takes stress again is thrown by its m_j σ/ρ² terms. In the paper's collapse the "
+    "that takes stress again is thrown by its m_j σ/ρ² terms (D = 0.3 lets this column "
+    "through, with 0.13 ρ_0 left at its end). In the paper's collapse the "
     "same continuity spreads the density over 0.52–1.09 ρ_0 at Δx = 5 mm. A "
     "Molteni–Colagrossi density diffusion among the soil (numerics.soil_density_diffusion, "
     "δ = 0.1 with c_s0, the default since then) keeps it within 0.77–1.00 ρ_0 in the paper's "

@@ -188,7 +188,7 @@ class NumericsConfig:
         "natural standoff (Monaghan 1994: D [(Δx/r)^12 - (Δx/r)^4] x/r², r < Δx), in units of "
         "c_s0²: the ghosts' interpolated stress cannot push soil that the return mapping has "
         "left stress-free, which then creeps through the wall; 0 turns it off. See "
-        "benchmarks/RESULTS_soil.md", 0.1)
+        "benchmarks/STABILITY.md", 0.1)
     soil_density_diffusion: float = doc(
         "δ of a Molteni–Colagrossi density diffusion among soil particles (E12's term with "
         "the soil's c_s0, no hydrostatic part: the soil's density does not carry its "

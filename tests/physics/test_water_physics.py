@@ -247,6 +247,7 @@ def _wall_columns(run_dir, dx, T_window=(3.5, 4.5), band=(0.07, 0.16), wall=3.22
     return sums / counts
 
 
+@pytest.mark.slow        # the mirror ghosts' options, four dam breaks: -m slow
 def test_particle_shifting_and_the_renormalised_continuity_take_the_excess_off_the_wall(
         tmp_path):
     """The dam break at H/Δx = 20 to the end of P1's plateau window (T = 4.5), with mirror
