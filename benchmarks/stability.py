@@ -391,8 +391,9 @@ GROUP_DAYS = ("The walls group ran on 2026-12-20 with the defaults of that day. 
               "ghosts (now numerics.water_wall = \"mirror_ghosts\"), the soil without its wall "
               "repulsion and density diffusion; they have not been rerun since.")
 WALLS_NOTE = (
-    "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without the repulsive wall force a "
-    "grain passes the back wall's first ghost layer at t = 0.56 s. With it (D = 0.03, 0.1 "
+    "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without "
+    "the repulsive wall force a grain passes the back wall's first ghost layer at "
+    "t = 0.56 s. With it (D = 0.03, 0.1 "
     "c_s0²) no grain crosses, but the run stops at t = 0.80–0.82 s: grains at the top of "
     "what stays by the wall, stress-free under the tension cut, have had their density "
     "driven by the continuity to 0.1–0.3 ρ_0 (at Δx = 2.5 mm below zero), and a neighbour "

@@ -110,10 +110,15 @@ def write_section(key: str, title: str, header: str, rule: str, rows: dict[str, 
     return path
 
 
+def _options(label: str, extra: list[str]) -> list[str]:
+    """A variant's overrides: the mirror ghosts' study names its wall, the dummies' row not."""
+    return extra if label == DUMMIES else [MIRROR, *extra]
+
+
 def dam_break_rows(dx: float, only) -> dict[str, str]:
     rows = {}
     for k, (label, extra) in enumerate(VARIANTS.items()):
-        extra = extra if label == DUMMIES else [MIRROR, *extra]
+        extra = _options(label, extra)
         if only is not None and k not in only:
             continue
         cfg = load_config(ROOT / "configs" / "dam_break.toml",
@@ -138,7 +143,7 @@ def dam_break_rows(dx: float, only) -> dict[str, str]:
 def slab_rows() -> dict[str, str]:
     rows = {}
     for k, (label, extra) in enumerate(SLAB_VARIANTS.items()):
-        extra = extra if label == DUMMIES else [MIRROR, *extra]
+        extra = _options(label, extra)
         cfg = load_config(ROOT / "configs" / "checks" / "sliding_slab.toml", extra)
         out = ROOT / "benchmarks" / "out" / "wall_study" / f"slab_{k}"
         try:

@@ -633,7 +633,8 @@ def cost_rows() -> list[dict]:
             summary, _, _ = run_process(
                 "configs/dam_break.toml",
                 [f"numerics.dx={DAM_BREAK_H / 80!r}", f"run.end_time={COST_T}",
-                 "run.output_interval=0.0", *options], OUT / f"wall_cost_{k}_{of.replace(' ', '_')}")
+                 "run.output_interval=0.0", *options],
+                OUT / f"wall_cost_{k}_{of.replace(' ', '_')}")
             out.append({"walls": of, "pair": k, "steps": summary["steps"],
                         "run_s": summary["wall_time_s"]["run"],
                         "ms_per_step": 1e3 * summary["wall_time_s"]["run"] / summary["steps"],
@@ -648,21 +649,19 @@ def cost_lines(cost: list[dict]) -> list[str]:
         return []
     day = cost[0]["date"]
     lines = ["", "## The walls' cost, side by side", "",
-             f"The dam break at H/Δx = 80 (12 800 water particles) to t = {COST_T} s, each wall in "
-             f"a process of its own, alternating, {COST_PAIRS} pairs, no frames, on {day} "
+             f"The dam break at H/Δx = 80 (12 800 water particles) to t = {COST_T} s, each "
+             f"wall in a process of its own, alternating, {COST_PAIRS} pairs, no frames, on {day} "
              "(`python benchmarks/water.py --cost`). Stepping loop only.", "",
              "| walls | ms a step, each run | mean | M p-steps/s, mean |", "|---|---|---|---|"]
-    means = {}
-    for of, _ in COST_OF:
-        mine = [c for c in cost if c["walls"] == of]
-        means[of] = float(np.mean([c["ms_per_step"] for c in mine]))
+    runs = {of: [c for c in cost if c["walls"] == of] for of, _ in COST_OF}
+    means = {of: float(np.mean([c["ms_per_step"] for c in mine])) for of, mine in runs.items()}
+    for of, mine in runs.items():
         each = ", ".join(f"{c['ms_per_step']:.2f}" for c in mine)
-        lines.append(f"| {of} | {each} | "
-                     f"{means[of]:.2f} | "
+        lines.append(f"| {of} | {each} | {means[of]:.2f} | "
                      f"{np.mean([c['particle_steps_per_s'] for c in mine]) / 1e6:.2f} |")
-    ratio = means[COST_OF[0][0]] / means[COST_OF[1][0]]
-    ratios = [a["ms_per_step"] / b["ms_per_step"] for a, b in
-              zip(*[[c for c in cost if c["walls"] == of] for of, _ in COST_OF])]
+    (default, default_runs), (mirror, mirror_runs) = runs.items()
+    ratio = means[default] / means[mirror]
+    ratios = [a["ms_per_step"] / b["ms_per_step"] for a, b in zip(default_runs, mirror_runs)]
     lines += ["", f"A step with the default walls costs {ratio:.3f} times one with mirror ghosts "
               f"(pair by pair: {', '.join(f'{r:.3f}' for r in ratios)})."]
     return lines
