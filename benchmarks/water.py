@@ -420,11 +420,40 @@ def converged_table(rows) -> list[str]:
     return lines
 
 
+def reference_spread() -> dict[str, dict[str, float]]:
+    """How far apart the converged simulations of this flow are at each wall point: E34 RMSE
+    over the points' interval (T 2.6–5.8) between De Courcy et al. (2024) and the peer's
+    H/Δx = 400 records (after the running mean our runs get), and between those two records.
+    Below this, an RMSE against De Courcy cannot rank two runs."""
+    cfg = load_config(ROOT / "configs/dam_break.toml")
+    filter_T = cfg.validation.pressure_filter_T
+    refs = {r.probe: r for r in cfg.validation.probes
+            if r.probe in WALL_POINTS and r.key == r.probe}
+    out = {}
+    for point, ref in refs.items():
+        records = {}
+        for scheme in ("wcsph", "edac"):
+            T, P = _record(f"dam_break_peers/trixiparticles_{scheme}_Hdx400.csv", None,
+                           "P_" + point.removeprefix("wall_"))
+            records[scheme] = (T, metrics.running_mean(T, P, filter_T))
+        interval = tuple(ref.rmse_interval)
+        de_courcy = load_series(ref.reference)
+        out[point] = {
+            f"De Courcy – {s.upper()} 400": metrics.compare_pressure(
+                *records[s], *de_courcy, rmse_interval=interval)["rmse_window"]
+            for s in records}
+        out[point]["WCSPH 400 – EDAC 400"] = metrics.compare_pressure(
+            *records["wcsph"], *records["edac"], rmse_interval=interval)["rmse_window"]
+    return out
+
+
 def acceptance_lines(by_case, peers) -> list[str]:
     """Point by point at H/Δx = 40 and 80: is the default at least as close to De Courcy as
-    the peer's WCSPH record at the same H/Δx, by RMSE and by |plateau error|; and does its
-    RMSE fall at every rung of 20 → 40 → 80 → 160 (issue 23's acceptance)."""
+    the peer's WCSPH record at the same H/Δx, by RMSE and by |plateau error|, and how does
+    any excess compare with the converged references' own spread (reference_spread); and
+    does its RMSE fall at every rung of 20 → 40 → 80 → 160 (issue 23's acceptance)."""
     lines = []
+    spread = reference_spread()
     for n in (40, 80):
         ours = by_case.get(_dam_break_label(n))
         theirs = next((q for q in peers if q["n"] == n and "WCSPH" in q["case"]), None)
@@ -432,16 +461,29 @@ def acceptance_lines(by_case, peers) -> list[str]:
             continue
         for w in WALL_POINTS:
             a, b = ours["metrics"]["probes"][w], theirs["probes"][w]
+            floor = spread[w]["De Courcy – WCSPH 400"]
+            excess = a["rmse_window"] - b["rmse_window"]
             lines.append(
                 f"| {n} | {w.removeprefix('wall_')} | {a['rmse_window']:.4f}, "
                 f"{b['rmse_window']:.4f} | {'yes' if a['rmse_window'] <= b['rmse_window'] else 'NO'}"
+                f" | {excess:+.4f} / {floor:.4f} = {excess / floor:+.2f}"
                 f" | {a['plateau_error']:+.1%}, {b['plateau_error']:+.1%} | "
                 f"{'yes' if abs(a['plateau_error']) <= abs(b['plateau_error']) else 'NO'} |")
     if lines:
         lines = ["", "Point by point, the default against TrixiParticles.jl's WCSPH record at "
-                 "the same H/Δx (at least as close: ours ≤ theirs):", "",
-                 "| H/Δx | point | RMSE: ours, theirs | at least as close | plateau error: "
-                 "ours, theirs | at least as close |", "|---|---|---|---|---|---|", *lines]
+                 "the same H/Δx (at least as close: ours ≤ theirs). The spread: the RMSE between "
+                 "De Courcy and the peer's own H/Δx = 400 record at the point, how far apart the "
+                 "two converged simulations the acceptance names are there (the table after "
+                 "this one).", "",
+                 "| H/Δx | point | RMSE: ours, theirs | at least as close | ours − theirs / "
+                 "spread | plateau error: ours, theirs | at least as close |",
+                 "|---|---|---|---|---|---|---|", *lines]
+        lines += ["", "The converged simulations against each other (RMSE over T 2.6–5.8, the "
+                  "peer's records after the same running mean):", "",
+                  "| pair | 6 mm | 30 mm | 60 mm | 160 mm |", "|---|---|---|---|---|"]
+        for pair in spread[WALL_POINTS[0]]:
+            lines.append(f"| {pair} | " + " | ".join(f"{spread[w][pair]:.4f}"
+                                                     for w in WALL_POINTS) + " |")
     ladder = [by_case.get(_dam_break_label(n)) for n in (20, 40, 80, FINE)]
     if all(r is not None and r["status"] == "completed" for r in ladder):
         falls = []

@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
@@ -31,3 +32,16 @@ def test_the_digitisations_agree_on_the_peak_and_plateau_far_closer_than_the_run
         assert low <= 0.0 <= high and high - low < 0.01, (key, bands[key])
     assert bands["rmse_window"][0] == 0.0 and 0.0 < bands["rmse_window"][1] < 0.1
     assert all(np.isfinite(v) for band in bands.values() for v in band)
+
+
+def test_reference_spread_scores_the_peer_as_its_rows_do():
+    """The converged references' spread at each wall point is the same number the table's
+    H/Δx = 400 WCSPH row reads against De Courcy (one scoring for both), and every pair is a
+    small positive RMSE."""
+    spread = water.reference_spread()
+    peer_400 = next(r for r in water.trixi_rows() if r["n"] == 400 and "WCSPH" in r["case"])
+    assert set(spread) == set(water.WALL_POINTS)
+    for point, pairs in spread.items():
+        assert pairs["De Courcy – WCSPH 400"] == pytest.approx(
+            peer_400["probes"][point]["rmse_window"], rel=1e-12)
+        assert all(0.0 < v < 0.1 for v in pairs.values())
