@@ -28,7 +28,7 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     start = time.perf_counter()
     until_unstable = None
     try:
-        s = run_case(cfg, out, progress=False).summary
+        s = run_case(cfg, out, progress=False, overwrite=True).summary
     except InstabilityError as err:        # a row of its own, not the end of the benchmark
         s = json.loads((out / "summary.json").read_text())
         print(f"{label}: {err}", flush=True)
@@ -70,7 +70,8 @@ def run_process(config: str | Path, overrides: list[str], out: Path,
     time and its output (also kept as OUT/run.log). A run that goes unstable has a summary
     too; a child that writes none (a crash, a bad config) is an error with its output.
     ``timeout``: seconds before the child is killed (subprocess.TimeoutExpired)."""
-    cmd = [sys.executable, "-m", "taichi_sph", "run", str(config), "--out", str(out), "--quiet"]
+    cmd = [sys.executable, "-m", "taichi_sph", "run", str(config), "--out", str(out), "--quiet",
+           "--overwrite"]
     for o in overrides:
         cmd += ["--set", o]
     (out / "summary.json").unlink(missing_ok=True)       # never read a stale one back

@@ -125,7 +125,7 @@ def dam_break_rows(dx: float, only) -> dict[str, str]:
                           [f"numerics.dx={dx!r}", "run.output_interval=0.25"] + extra)
         out = ROOT / "benchmarks" / "out" / "wall_study" / f"{k}_{dx}"
         try:
-            run_case(cfg, out, progress=False)
+            run_case(cfg, out, progress=False, overwrite=True)
             status = "completed"
         except InstabilityError as err:
             status = f"unstable at t = {err.time:.2f} s"
@@ -147,7 +147,7 @@ def slab_rows() -> dict[str, str]:
         cfg = load_config(ROOT / "configs" / "checks" / "sliding_slab.toml", extra)
         out = ROOT / "benchmarks" / "out" / "wall_study" / f"slab_{k}"
         try:
-            run_case(cfg, out, progress=False)
+            run_case(cfg, out, progress=False, overwrite=True)
         except InstabilityError as err:
             rows[label] = (f"| {label} | unstable at t = {err.time:.3f} s: a particle through "
                            "the floor | – | – | – |")

@@ -33,7 +33,7 @@ def main(argv=None):
     if args.end is not None:
         overrides.append(f"run.end_time={args.end!r}")
     cfg = load_config(ROOT / "configs" / "dam_break.toml", overrides)
-    result = run_case(cfg, args.out, video=True)
+    result = run_case(cfg, args.out, video=True, overwrite=True)   # the demo's own folder
     s = result.summary
     p1 = s["metrics"]["probes"]["P1"]
     print(f"P1 plateau {p1['sim']['plateau_mean']:.3f} (experiment {p1['ref']['plateau_mean']:.3f}), "

@@ -20,7 +20,15 @@ from typing import get_args
 from .config import ConfigError, load_config
 from .config.schema import Arch, ColourBy, Colormap, RenderBackend
 
-EXIT_CONFIG, EXIT_UNSTABLE = 2, 3
+EXIT_CONFIG, EXIT_UNSTABLE, EXIT_FAILED = 2, 3, 4
+
+
+def _stopped(what: str, err: BaseException) -> None:
+    """The one message of a run that stopped early: why, and what its folder keeps."""
+    lost = getattr(err, "summary_error", None)
+    summary = (f"; summary.json could not be written either ({lost})" if lost else "")
+    print(f"taichi-sph: {what}\n  the run folder {err.run_dir} keeps {err.kept}{summary}",
+          file=sys.stderr)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,7 +46,9 @@ def _parser() -> argparse.ArgumentParser:
                              "(e.g. --set run.end_time=0.5 --set numerics.dx=0.0075)")
 
     def run_args(sp):
-        sp.add_argument("--out", help="run folder (default: runs/<case>-<date-time>)")
+        sp.add_argument("--out", help="run folder, new or empty (default: runs/<case>-<date-time>)")
+        sp.add_argument("--overwrite", action="store_true",
+                        help="empty --out first if it holds an earlier run")
         sp.add_argument("--arch", choices=get_args(Arch),
                         help="Taichi backend (overrides run.arch)")
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -139,6 +149,9 @@ def _print_check(info: dict) -> None:
                                          if k != "chosen"))
     print(f"                chosen dt = {lim['chosen']:.4g} s, about {info['estimated_steps']} "
           "steps (later steps also honour max|v| and max|a|)")
+    m = info["memory"]
+    limit = f"{m['limit_MiB'] / 1024:.3g} GiB" if m["limit_MiB"] else "none"
+    print(f"memory          about {m['estimate_MiB']:.0f} MiB (limit {limit}: {m['limit_from']})")
     print("passes per step:")
     for k, p in enumerate(info["passes"], 1):
         print(f"  {k}. {p}")
@@ -146,6 +159,16 @@ def _print_check(info: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from .driver import Terminated, handle_termination
+    try:
+        with handle_termination():
+            return _command(args)
+    except KeyboardInterrupt as err:       # outside a run: nothing of a run folder to keep
+        print(f"taichi-sph: {err or 'interrupted'}", file=sys.stderr)
+        return 128 + err.signum if isinstance(err, Terminated) else 130
+
+
+def _command(args) -> int:
     try:
         if args.command == "render":
             return _render(args)
@@ -156,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
             overrides.append(f"run.arch={args.arch}")
         cfg = load_config(args.config, overrides)
         from .driver import describe
-        info = describe(cfg)[0]           # the scene too: its particle counts are checked
+        info = describe(cfg, source=Path(args.config).name)[0]   # the scene's counts too
     except ConfigError as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
@@ -179,18 +202,29 @@ def main(argv: list[str] | None = None) -> int:
               "(the simulated time between video frames)", file=sys.stderr)
         return EXIT_CONFIG
     out = Path(args.out) if args.out else _default_out(cfg)
+    from .driver import Terminated
+    from .io.run_folder import RunFolderError
     try:
-        result = run_case(cfg, out, progress=not args.quiet, video=args.video)
-    except BackendError as err:
+        result = run_case(cfg, out, progress=not args.quiet, video=args.video,
+                          overwrite=args.overwrite)
+    except (BackendError, ConfigError) as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
         return EXIT_CONFIG
-    except KeyboardInterrupt:
-        print(f"taichi-sph: interrupted; the run folder {out} keeps what was written, with the "
-              "last state as frames/*_interrupted.*", file=sys.stderr)
-        return 130
+    except RunFolderError as err:
+        if not hasattr(err, "kept"):            # the folder itself was refused
+            print(f"taichi-sph: run folder {err}", file=sys.stderr)
+            return EXIT_CONFIG
+        _stopped(f"could not write {err}", err)
+        return EXIT_FAILED
+    except KeyboardInterrupt as err:            # Ctrl-C, SIGTERM, SIGHUP
+        if not hasattr(err, "kept"):            # before the run folder was made
+            print(f"taichi-sph: {err or 'interrupted'} before the run began; nothing was "
+                  "written", file=sys.stderr)
+        else:
+            _stopped(str(err) or "interrupted", err)
+        return 128 + err.signum if isinstance(err, Terminated) else 130
     except InstabilityError as err:
-        print(f"taichi-sph: {err}\n  the run folder {out} keeps what was written, with the "
-              "last state as frames/*_unstable.*", file=sys.stderr)
+        _stopped(str(err), err)
         return EXIT_UNSTABLE
     s = result.summary
     rate = s["particle_steps_per_s"]
@@ -198,7 +232,11 @@ def main(argv: list[str] | None = None) -> int:
           f"in {s['wall_time_s']['run']:.1f} s (+{s['wall_time_s']['compile_and_first_step']:.1f} s "
           f"compile), {rate / 1e6 if rate else 0:.2f} M particle-steps/s -> {result.run_dir}")
     if args.command == "validate":
-        _write_validation(cfg, result.run_dir)
+        try:
+            _write_validation(cfg, result.run_dir)
+        except RunFolderError as err:
+            print(f"taichi-sph: cannot validate {result.run_dir}: {err}", file=sys.stderr)
+            return EXIT_FAILED
     return 0
 
 
@@ -214,11 +252,12 @@ def _render(args) -> int:
               "is already made", file=sys.stderr)
         return EXIT_CONFIG
     cfg = load_config(run_dir / "config.toml", list(args.overrides) + _render_overrides(args))
+    from .io.run_folder import RunFolderError
     from .render import VideoError, render_run
     try:
         result = render_run(run_dir, cfg, out=args.out, still_time=args.still_time)
-    except (FileNotFoundError, VideoError) as err:
-        print(f"taichi-sph: {err}", file=sys.stderr)
+    except (RunFolderError, VideoError) as err:
+        print(f"taichi-sph: cannot render {run_dir}: {err}", file=sys.stderr)
         return EXIT_CONFIG
     print(f"still: {result.still}")
     if result.gif:
@@ -229,8 +268,19 @@ def _render(args) -> int:
 
 
 def _validate_existing(run_dir: Path) -> int:
+    """``validate RUN_DIR``: the run's metrics again, or one line saying why they cannot be
+    read (a folder that is no run's, a run that stopped before writing what they need)."""
+    from .io.run_folder import RunFolderError
+    if not (run_dir / "config.toml").is_file():
+        print(f"taichi-sph: {run_dir} is not a run folder (it has no config.toml)",
+              file=sys.stderr)
+        return EXIT_CONFIG
     cfg = load_config(run_dir / "config.toml")
-    _write_validation(cfg, run_dir)
+    try:
+        _write_validation(cfg, run_dir)
+    except RunFolderError as err:
+        print(f"taichi-sph: cannot validate {run_dir}: {err}", file=sys.stderr)
+        return EXIT_CONFIG
     return 0
 
 

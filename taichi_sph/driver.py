@@ -1,16 +1,20 @@
 """Running a scene end to end: Taichi start-up, the step loop, outputs, the summary.
 
 The solver knows nothing of files; this module owns the run folder and decides
-when to sample probes, log series and write frames. A run that goes unstable
-(or is interrupted with Ctrl-C) writes its last state as a frame, a summary with
-``status = "unstable"`` (``"interrupted"``) and the message, then raises, so nothing
-written before is lost.
+when to sample probes, log series and write frames. A run that goes unstable, is
+interrupted (Ctrl-C, or SIGTERM/SIGHUP once ``handle_termination`` is on) or cannot write
+its folder stops with a summary whose ``status`` says which (``"unstable"``,
+``"interrupted"``, ``"terminated"``, ``"failed"``) and the message, its last state as a
+frame where there is one and the disk allows it, then raises the cause, so nothing written
+before is lost.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import platform
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -21,8 +25,8 @@ import numpy as np
 from . import __version__, diagnostics
 from .config import SceneConfig, config_to_dict
 from .io.progress import Progress
-from .io.run_folder import RunFolder
-from .scene import build_scene
+from .io.run_folder import RunFolder, RunFolderError, prepare
+from .scene import budget, build_scene
 from .solver.plan import build_plan
 
 
@@ -52,16 +56,51 @@ class _Every:
         return False
 
 
-def describe(cfg: SceneConfig):
-    """Derived values of a scene without Taichi (counts, h, c_f0, dt limits, passes),
-    with the scene and plan they come from: ``(info, scene, plan)``."""
+class Terminated(KeyboardInterrupt):
+    """The run was sent SIGTERM or SIGHUP (a batch scheduler's stop, a closed terminal):
+    handled as Ctrl-C is, with status "terminated"."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(f"terminated by {signal.Signals(signum).name}")
+
+
+@contextlib.contextmanager
+def handle_termination():
+    """While inside, SIGTERM and SIGHUP raise Terminated in the main thread (once: a second
+    signal while the run folder is being closed is ignored, so the summary gets written);
+    the previous handlers come back on leaving."""
+    raised = []
+
+    def handler(signum, _frame):
+        if not raised:
+            raised.append(signum)
+            raise Terminated(signum)
+
+    wanted = [s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None))
+              if s is not None]
+    previous = {s: signal.signal(s, handler) for s in wanted}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def describe(cfg: SceneConfig, source: str | None = None):
+    """Derived values of a scene without Taichi (counts, h, c_f0, dt limits, passes, the
+    memory it needs), with the scene and plan they come from: ``(info, scene, plan)``.
+    The particle count and the memory are estimated and bounded (scene.budget) before any
+    particle is made; ``source`` names the config in their errors."""
+    need = budget.check(cfg, source)
     scene = build_scene(cfg)
     plan = build_plan(cfg, scene.counts)
     out = {"case": cfg.case.name, "counts": scene.counts, "dx": cfg.numerics.dx, "h": scene.h,
            "kernel": cfg.numerics.kernel, "support_radius": 2.0 * scene.h,
            "time_step_limits": plan.limits.as_dict(),
            "estimated_steps": math.ceil(cfg.run.end_time / plan.limits.chosen),
-           "passes": [str(p) for p in plan.passes]}
+           "passes": [str(p) for p in plan.passes],
+           "memory": need.as_dict()}
     if plan.soil is not None:
         out["soil"] = dataclasses.asdict(plan.soil)
     if plan.sound_speed is not None:
@@ -78,85 +117,56 @@ def describe(cfg: SceneConfig):
 
 def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
              kernel_profiler: bool = False, evaluate: bool = True,
-             video: bool = False) -> RunResult:
-    """Run ``cfg`` to its end time, writing the run folder ``out_dir``; with ``video`` also
-    its MP4 (``cfg.render``), drawn as it runs. Without it nothing of the renderer is
-    imported or run."""
+             video: bool = False, overwrite: bool = False) -> RunResult:
+    """Run ``cfg`` to its end time, writing the run folder ``out_dir`` (which must be new or
+    empty; ``overwrite``: a run's folder is emptied first); with ``video`` also its MP4
+    (``cfg.render``), drawn as it runs. Without it nothing of the renderer is imported or
+    run. A run that stops early writes its summary and raises the cause, with
+    ``run_dir`` and ``kept`` (what the folder holds, in words) set on it."""
     from .core.backend import init_taichi  # taichi is imported only when a run starts
-    from .solver.simulation import InstabilityError, Simulation
 
     info, scene, plan = describe(cfg)
-    folder = RunFolder(out_dir)
-    folder.write_config(config_to_dict(cfg))
     backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
-                          kernel_profiler=kernel_profiler)
+                          kernel_profiler=kernel_profiler)   # a refused backend leaves no folder
+    folder = RunFolder(prepare(out_dir, overwrite))
+    state = _RunState()
+    try:
+        summary = _run(cfg, info, scene, plan, backend, folder, state, progress=progress,
+                       kernel_profiler=kernel_profiler, evaluate=evaluate, video=video)
+    except BaseException as err:
+        err.run_dir, err.kept = folder.path, folder.listing()
+        err.summary_written = state.summary_written
+        raise
+    return RunResult(folder.path, summary)
+
+
+@dataclass
+class _RunState:
+    summary_written: bool = False
+
+
+def _stop_status(err: BaseException) -> str:
+    from .solver.simulation import InstabilityError
+    if isinstance(err, InstabilityError):
+        return "unstable"
+    if isinstance(err, Terminated):
+        return "terminated"
+    if isinstance(err, KeyboardInterrupt):
+        return "interrupted"
+    return "failed"
+
+
+def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *, progress,
+         kernel_profiler, evaluate, video) -> dict:
+    """The run proper, into a prepared folder: its summary (written), or the cause raised
+    once the summary is written (state.summary_written says whether that worked)."""
+    from .solver.simulation import InstabilityError, Simulation
+
     run_info = {**info, "backend": {k: v for k, v in backend.items() if k != "real"},
                 "taichi_sph_version": __version__, "python": platform.python_version(),
                 "machine": platform.machine(), "processor_count": _cpu_count()}
-    folder.write_json("run.json", run_info)
-    if scene.wall_x.shape[0]:
-        folder.write_walls(scene.wall_x)
-
     phases = [p for p, on in (("water", plan.has_water), ("soil", plan.has_soil)) if on]
     n_particles = sum(scene.counts[p] for p in phases)
-    wall_start = time.perf_counter()
-    sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
-
-    probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes]) \
-        if plan.has_probes else None
-    # with inflows or outflow the counts change: injected (water), removed (per phase)
-    counters = []
-    if plan.has_water and (plan.has_inflow or plan.has_outflow):
-        counters += [("injected", lambda: sim.injected[None]),
-                     ("removed_water", lambda: sim.removed[None])]
-    if plan.has_soil and plan.has_outflow:
-        counters.append(("removed_soil", lambda: sim.soil.removed[None]))
-    series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
-                                       "total_J", "front_x_m", "max_speed_m_s",
-                                       *[f"n_{p}" for p in phases],
-                                       *[name for name, _ in counters]])
-    frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
-    series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
-    bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
-    live = None
-    if video:
-        from .render import LiveVideo
-        live = LiveVideo(cfg, folder.path, scene.wall_x, log=bar.message)
-        video_clock = _Every(live.interval)
-
-    probe_times: list[float] = []
-    runaway = _Runaway(cfg, sim)
-
-    def flush_probes():
-        probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
-        probe_times.clear()
-
-    def record(final: bool = False):
-        t = sim.time
-        if probes is not None and probe_clock.due(t):
-            probe_times.append(t)
-            if sim.sample_probes():
-                flush_probes()
-        want_series = series_clock.due(t, force=final)
-        want_frame = frame_clock is not None and frame_clock.due(t, force=final)
-        want_video = live is not None and video_clock.due(t, force=final)
-        if want_series or want_frame or want_video:
-            states = _states(sim, phases)
-            phase, arrays = _frame(states, sim)
-            if want_video:
-                live.add(t, phase, arrays)
-            if want_series:
-                e = _energy(cfg, plan, states)
-                runaway.check(e["total"], states)
-                series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
-                              diagnostics.front_position(states[phases[0]]["x"],
-                                                         cfg.numerics.dx),
-                              diagnostics.max_speed(arrays["v"]),
-                              *[states[p]["x"].shape[0] for p in phases],
-                              *[int(read()) for _, read in counters]])
-            if want_frame:
-                folder.write_frame(t, phase, arrays)
-
     status, message, failure = "completed", "", None
     compile_s = run_s = 0.0
     run_start = steps_timed = 0
@@ -164,16 +174,76 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     # step adds its own (the water's and the soil's live particles)
     varying = plan.has_inflow or plan.has_outflow
     particle_steps = 0
+    sim = live = bar = series = probes = None
+    probe_times: list[float] = []
+    drawn_before = 0.0
+
+    def drawing_s():                    # time spent drawing the video so far
+        return live.seconds if live is not None else 0.0
+
+    def flush_probes():
+        probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
+        probe_times.clear()
 
     def live_particles() -> int:
         return ((sim.water.n if sim.water is not None else 0)
                 + (sim.soil.particles.n if sim.soil is not None else 0))
 
-    def drawing_s():                    # time spent drawing the video so far
-        return live.seconds if live is not None else 0.0
-
-    drawn_before = 0.0
+    wall_start = time.perf_counter()
     try:
+        folder.write_config(config_to_dict(cfg))
+        folder.write_json("run.json", run_info)
+        if scene.wall_x.shape[0]:
+            folder.write_walls(scene.wall_x)
+        sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
+        probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes]) \
+            if plan.has_probes else None
+        # with inflows or outflow the counts change: injected (water), removed (per phase)
+        counters = []
+        if plan.has_water and (plan.has_inflow or plan.has_outflow):
+            counters += [("injected", lambda: sim.injected[None]),
+                         ("removed_water", lambda: sim.removed[None])]
+        if plan.has_soil and plan.has_outflow:
+            counters.append(("removed_soil", lambda: sim.soil.removed[None]))
+        series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
+                                           "total_J", "front_x_m", "max_speed_m_s",
+                                           *[f"n_{p}" for p in phases],
+                                           *[name for name, _ in counters]])
+        frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
+        series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
+        bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
+        if video:
+            from .render import LiveVideo
+            live = LiveVideo(cfg, folder.path, scene.wall_x, log=bar.message)
+            video_clock = _Every(live.interval)
+        runaway = _Runaway(cfg, sim)
+
+        def record(final: bool = False):
+            t = sim.time
+            if probes is not None and probe_clock.due(t):
+                probe_times.append(t)
+                if sim.sample_probes():
+                    flush_probes()
+            want_series = series_clock.due(t, force=final)
+            want_frame = frame_clock is not None and frame_clock.due(t, force=final)
+            want_video = live is not None and video_clock.due(t, force=final)
+            if want_series or want_frame or want_video:
+                states = _states(sim, phases)
+                phase, arrays = _frame(states, sim)
+                if want_video:
+                    live.add(t, phase, arrays)
+                if want_series:
+                    e = _energy(cfg, plan, states)
+                    runaway.check(e["total"], states)
+                    series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
+                                  diagnostics.front_position(states[phases[0]]["x"],
+                                                             cfg.numerics.dx),
+                                  diagnostics.max_speed(arrays["v"]),
+                                  *[states[p]["x"].shape[0] for p in phases],
+                                  *[int(read()) for _, read in counters]])
+                if want_frame:
+                    folder.write_frame(t, phase, arrays)
+
         record()
         sim.step()                      # the first step compiles every kernel of the plan
         compile_s = time.perf_counter() - wall_start - drawing_s()
@@ -192,34 +262,45 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
                        particle_steps if varying else None)
         run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
         record(final=True)
-    except (InstabilityError, KeyboardInterrupt) as err:
+    except (InstabilityError, KeyboardInterrupt, RunFolderError) as err:
         run_s = (time.perf_counter() - run_start - (drawing_s() - drawn_before)
                  if compile_s else 0.0)
-        steps_timed = max(sim.steps - 1, 0)
-        status = "unstable" if isinstance(err, InstabilityError) else "interrupted"
+        steps_timed = max(sim.steps - 1, 0) if sim is not None else 0
+        status = _stop_status(err)
         message, failure = str(err) or "interrupted by the user", err
-        phase, last = _frame(_states(sim, phases), sim)
-        folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
-        if live is not None:
-            live.add(sim.time, phase, last)
+        if sim is not None and status != "failed":   # the last state, unless writing failed
+            with contextlib.suppress(RunFolderError):
+                phase, last = _frame(_states(sim, phases), sim)
+                folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
+                if live is not None:
+                    live.add(sim.time, phase, last)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         video_info = live.close() if live is not None else None
-        series.close()
+        closing = []
+        if series is not None:
+            closing.append(series.close)
         if probes is not None:
-            flush_probes()
-            probes.close()
+            closing += [flush_probes, probes.close]
+        for close in closing:
+            try:
+                close()
+            except RunFolderError as err:
+                if failure is None:     # the run itself went well: this is why it failed
+                    status, message, failure = "failed", str(err), err
 
     summary = {
         "case": cfg.case.name, "status": status, "message": message,
-        "counts": scene.counts, "steps": sim.steps, "simulated_time_s": sim.time,
+        "counts": scene.counts, "steps": sim.steps if sim is not None else 0,
+        "simulated_time_s": sim.time if sim is not None else 0.0,
         # "run" is the stepping loop with its outputs; drawing the video is apart and in
         # no rate (it is the renderer's cost, not the solver's).
         "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
                         "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
         "particle_steps_per_s": ((particle_steps if varying else n_particles * steps_timed)
                                  / run_s if run_s > 0 else None),
-        "mean_dt_s": sim.time / sim.steps if sim.steps else None,
+        "mean_dt_s": sim.time / sim.steps if sim is not None and sim.steps else None,
         "frames": folder.frame_count, "backend": run_info["backend"],
         "taichi_version": backend["taichi_version"],
         "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
@@ -237,11 +318,24 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         summary["kernels_launched"] = launched_kernels()
     if evaluate and failure is None:
         from .validation.cases import evaluate_run
-        summary["metrics"] = evaluate_run(cfg, folder.path)
-    folder.write_json("summary.json", summary)
+        try:
+            summary["metrics"] = evaluate_run(cfg, folder.path)
+        except RunFolderError as err:           # its tables could not be written
+            summary.update(status="failed", message=str(err))
+            failure = err
+    if isinstance(failure, RunFolderError):
+        summary["failure"] = {"path": str(failure.path), "reason": failure.reason}
+    try:
+        folder.write_json("summary.json", summary)
+        state.summary_written = True
+    except RunFolderError as err:
+        if failure is None:
+            raise
+        # the run's own cause stays what is raised; the summary's loss rides with it
+        failure.summary_error = str(err)
     if failure is not None:
         raise failure
-    return RunResult(folder.path, summary)
+    return summary
 
 
 def inflow_speed_limit(cfg: SceneConfig) -> float | None:

@@ -284,6 +284,8 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     _require(r.max_energy_rise >= 0, "run.max_energy_rise", r.max_energy_rise,
              "a fraction of the initial energy ≥ 0 (0: no check)", source)
     _require(r.cpu_threads >= 0, "run.cpu_threads", r.cpu_threads, "an integer ≥ 0", source)
+    _require(r.max_memory_GiB >= 0, "run.max_memory_GiB", r.max_memory_GiB,
+             "a memory in GiB ≥ 0 (0: 80% of this machine's)", source)
     _require(not (r.arch == "vulkan" and r.precision == "f64"), "run.precision", r.precision,
              "f32 on the vulkan backend (it has no f64)", source)
     _require(n.dx > 0, "numerics.dx", n.dx, "a positive particle spacing in m", source)
@@ -314,9 +316,12 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
             _require(getattr(n, name) == getattr(defaults, name), f"numerics.{name}",
                      getattr(n, name), f"{getattr(defaults, name)!r} (the key applies to "
                      "numerics.water_wall = \"mirror_ghosts\" only)", source)
+    from ..scene.budget import check_counts     # the scene's size, before any geometry
+    check_counts(cfg, source)                     # divides by Δx
 
     w = cfg.materials.water
-    phases = {b.phase for b in cfg.bodies}
+    # the phases present: the bodies', and water wherever an inflow injects it
+    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
     if "water" in phases:
         _require(w is not None, "materials.water", None,
                  "a [materials.water] table: the scene has water bodies", source)
@@ -613,8 +618,12 @@ def _check_validation(cfg: SceneConfig, source) -> None:
 
 def _reference_header(path) -> list[str]:
     """The column names of a reference CSV's header line."""
-    with open(path, encoding="utf-8") as f:
-        return [name.strip() for name in f.readline().split(",")]
+    from ..io.run_folder import RunFolderError, read_text
+    try:
+        text = read_text(path)
+    except RunFolderError as err:
+        raise ConfigError("(reference file)", str(path), f"a readable CSV ({err.reason})") from None
+    return [name.strip() for name in (text.splitlines() or [""])[0].split(",")]
 
 
 def _check_reference(rel: str, key: str, source, reference_path) -> None:
@@ -642,27 +651,92 @@ def config_from_dict(raw: dict, source: str | None = None) -> SceneConfig:
 
 def load_config(path: str | Path, overrides: Iterable[str] = ()) -> SceneConfig:
     """Read a TOML scene (with the config it ``extends``, if any), apply ``--set``
-    overrides, and check it all."""
+    overrides, and check it all. An error names the file that holds the key it is about:
+    this one, the base it extends, or ``--set``."""
     path = Path(path)
-    raw = _read_toml(path, [])
+    layers = _read_chain(path, [])                  # this file first, then its bases
+    raw = _merged_chain(layers)
+    overrides = list(overrides)
     apply_overrides(raw, overrides)
-    return config_from_dict(raw, source=path.name)
+    try:
+        return config_from_dict(raw, source=path.name)
+    except ConfigError as err:
+        where = _key_source(err.key, [p.name for p, _ in layers], [d for _, d in layers],
+                            [parse_override(text)[0] for text in overrides])
+        if where == "--set":
+            where = f"{path.name} --set"
+        if where is None or where == err.source:
+            raise
+        raise ConfigError(err.key, err.value, err.expected, where) from None
 
 
-def _read_toml(path: Path, chain: list[Path]) -> dict:
-    """A TOML file as a dict. A top-level ``extends = "other.toml"`` (a path relative to
-    this file) starts from that config: this file's tables are merged into it key by key,
-    and any other value, arrays of tables included, replaces the base's."""
+def raw_config(path: str | Path) -> dict:
+    """A config's TOML with the configs it extends merged in, unchecked."""
+    return _merged_chain(_read_chain(Path(path), []))
+
+
+def _merged_chain(layers: list[tuple[Path, dict]]) -> dict:
+    raw: dict = {}
+    for _, data in reversed(layers):
+        raw = _merged(raw, data)
+    return raw
+
+
+def _key_source(key: str, names: list[str], layers: list[dict],
+                overridden: list[list[str]]) -> str | None:
+    """Where the dotted ``key`` (indices such as ``bodies[2].min`` name the array that
+    holds it) is set: "--set" if an override sets it or a table above or below it, else the
+    first of the files (``names``, their raw TOML ``layers``, this one first) that sets it;
+    None if none does."""
+    parts = [p for p in re.split(r"[.\[\]]", key) if p]
+    for set_parts in overridden:
+        n = min(len(parts), len(set_parts))
+        if parts[:n] == set_parts[:n]:
+            return "--set"   # resolved by load_config
+    for name, data in zip(names, layers):
+        node = data
+        for part in parts:
+            if isinstance(node, dict) and part in node:
+                node = node[part]
+            elif isinstance(node, list) and part.isdigit():
+                break                                # an array is replaced whole: it's here
+            else:
+                node = None
+                break
+        if node is not None:
+            return name
+    return None
+
+
+def _read_toml(path: Path, key: str) -> dict:
+    """One TOML file as a dict, or ConfigError naming it (missing, not UTF-8 with the byte's
+    offset, not TOML)."""
     if not path.is_file():
-        key = f"extends (in {chain[-1].name})" if chain else "CONFIG"
         raise ConfigError(key, str(path), "an existing TOML file")
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = path.read_bytes()
+    except OSError as err:
+        raise ConfigError(key, str(path), f"a readable file ({err.strerror or err})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(key, str(path), f"UTF-8 text (TOML is): byte 0x{data[err.start]:02x} "
+                          f"at offset {err.start} is not") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError("(file)", str(path), f"valid TOML: {err}") from None
+
+
+def _read_chain(path: Path, chain: list[Path]) -> list[tuple[Path, dict]]:
+    """A TOML file and the configs it ``extends``, each as (path, dict), this one first. A
+    top-level ``extends = "other.toml"`` (a path relative to this file) starts from that
+    config: this file's tables are merged into it key by key, and any other value, arrays
+    of tables included, replaces the base's."""
+    raw = _read_toml(path, f"extends (in {chain[-1].name})" if chain else "CONFIG")
     base = raw.pop("extends", None)
     if base is None:
-        return raw
+        return [(path, raw)]
     if not isinstance(base, str):
         raise ConfigError("extends", base, "a path to the TOML config this one builds on",
                           path.name)
@@ -672,7 +746,7 @@ def _read_toml(path: Path, chain: list[Path]) -> dict:
         raise ConfigError("extends", base, "a config that does not extend this one again "
                           f"(the chain: {' -> '.join(p.name for p in chain + [here, target])})",
                           path.name)
-    return _merged(_read_toml(target, chain + [here]), raw)
+    return [(path, raw)] + _read_chain(target, chain + [here])
 
 
 def _merged(base: dict, top: dict) -> dict:

@@ -86,7 +86,11 @@ class RunConfig:
         "trips no particle check (scenes without inflow, whose energy can only fall; with an "
         "inflow a particle faster than twice the jet plus free fall over the domain stops "
         "it). 0 turns it off", 0.05)
-    cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores", 0)
+    cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores, at most "
+                           "the cores present", 0)
+    max_memory_GiB: float = doc(
+        "refuse a run whose estimated memory (particles, walls, cells, outputs: taichi-sph "
+        "check prints it) exceeds this, GiB; 0 = 80% of this machine's memory", 0.0)
     max_particles: int = doc(
         "water particle slots, allocated once (inflows add particles, outflow frees slots for "
         "them): 0 = enough for every particle the inflows inject over the run, none reused; "

@@ -2,6 +2,7 @@
 
 Layout::
 
+    RUN/.taichi_sph_run  marks the folder as a run's (what --overwrite may empty)
     RUN/config.toml      the resolved config (after --set), loadable as it is
     RUN/run.json         derived values, pass list, device and versions (at start)
     RUN/summary.json     counts, steps, times, rates, status and error metrics (at end)
@@ -11,14 +12,22 @@ Layout::
     RUN/<case>_<colour>.mp4, .png, .gif   the video, its last picture (run --video, render)
     RUN/frames/frame_NNNNN.npz and .vtp, RUN/frames.pvd (open it in ParaView)
 
-CSV rows are flushed as they are written and frames are complete files, so a run
-that fails keeps everything up to its last step.
+A folder holds one run: a non-empty ``--out`` is refused unless it is a run's folder and
+the caller asks to empty it (``overwrite``). Every whole file is written to a hidden
+temporary name beside it and renamed into place (``atomic_write``), so a full disk or a
+kill never leaves a truncated file under a real name; CSV rows are flushed as they are
+written, and a row that cannot be written in full is cut back off. A write that fails
+raises ``RunFolderError`` naming the path and the reason.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
+import os
+import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -26,64 +35,199 @@ import numpy as np
 from . import toml_writer
 from .vtk import write_pvd, write_vtp
 
+MARKER = ".taichi_sph_run"
+
+
+class RunFolderError(OSError):
+    """A run folder (or a file in it) that cannot be made, written or read: the path and
+    the reason, in one line."""
+
+    def __init__(self, path: str | Path, reason: str):
+        self.path, self.reason = Path(path), reason
+        super().__init__(f"{path}: {reason}")
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.reason}"
+
+
+def _reason(err: OSError) -> str:
+    return err.strerror or str(err) or type(err).__name__
+
+
+def temporary_name(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place: hidden, so no listing of
+    frames or outputs ever picks it up."""
+    return path.with_name(f".{path.name}.tmp")
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path):
+    """Yield a temporary path beside ``path`` to write the whole file to; on success it is
+    renamed onto ``path`` (an atomic replace), on any failure removed, an OSError raised
+    as RunFolderError naming ``path``."""
+    path = Path(path)
+    tmp = temporary_name(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException as err:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(err, OSError) and not isinstance(err, RunFolderError):
+            raise RunFolderError(path, _reason(err)) from None
+        raise
+
+
+def prepare(path: str | Path, overwrite: bool = False) -> Path:
+    """Make ``path`` an empty run folder, marked as a run's, or raise RunFolderError: a path
+    that is a file or lies under one, a folder this process cannot write, or a non-empty
+    folder, unless ``overwrite`` and it is a run's folder (it holds the marker, or the
+    run.json of a run from before the marker), which is then emptied."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise RunFolderError(path, "exists and is not a folder")
+    if path.is_dir():
+        entries = sorted(p.name for p in path.iterdir())
+        if entries:
+            shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
+            ours = MARKER in entries or "run.json" in entries
+            if not overwrite:
+                what = "another run" if ours else "files"
+                raise RunFolderError(path, f"is not empty: it holds {what} ({shown}); choose "
+                                     "another --out" + (", or --overwrite to empty it first"
+                                                        if ours else ""))
+            if not ours:
+                raise RunFolderError(path, f"is not empty and is not a run's folder (no "
+                                     f"{MARKER} or run.json among {shown}): --overwrite "
+                                     "empties run folders only")
+            try:
+                for p in path.iterdir():
+                    shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+            except OSError as err:
+                raise RunFolderError(path, f"cannot be emptied: {_reason(err)}") from None
+    try:
+        (path / "frames").mkdir(parents=True, exist_ok=True)
+        (path / MARKER).write_text("a taichi-sph run folder\n", encoding="utf-8")
+    except OSError as err:
+        raise RunFolderError(path, f"cannot be made or written: {_reason(err)}") from None
+    return path
+
 
 class CsvLog:
-    """A CSV file written row by row and flushed, so a crash keeps what was logged."""
+    """A CSV file written row by row and flushed, so a crash keeps what was logged; a batch
+    of rows that cannot be written in full is cut back off (the file ends at its last whole
+    row) and raises RunFolderError."""
 
     def __init__(self, path: Path, columns: list[str]):
         self.path = path
         self.columns = columns
-        self._file = open(path, "w", newline="", encoding="utf-8")
+        try:
+            self._file = open(path, "w", newline="", encoding="utf-8")
+        except OSError as err:
+            raise RunFolderError(path, _reason(err)) from None
         self._writer = csv.writer(self._file)
-        self._writer.writerow(columns)
+        self._good = 0
+        self.write_rows([columns], numbers=False)
 
     def write(self, values) -> None:
         self.write_rows([values])
 
-    def write_rows(self, rows) -> None:
-        self._writer.writerows([[f"{float(v):.9g}" for v in row] for row in rows])
-        self._file.flush()
+    def write_rows(self, rows, numbers: bool = True) -> None:
+        if self._file.closed:
+            return
+        try:
+            self._writer.writerows([[f"{float(v):.9g}" for v in row] for row in rows]
+                                   if numbers else rows)
+            self._file.flush()
+            self._good = self._file.tell()
+        except OSError as err:
+            self._cut_back()
+            raise RunFolderError(self.path, _reason(err)) from None
+
+    def _cut_back(self) -> None:
+        """Drop what was buffered or half-written after the last whole row, and close."""
+        with contextlib.suppress(OSError, ValueError):
+            os.truncate(self.path, self._good)
+        with contextlib.suppress(OSError, ValueError):
+            self._file.close()
+        with contextlib.suppress(OSError, ValueError):
+            os.truncate(self.path, self._good)
 
     def close(self) -> None:
         if not self._file.closed:
-            self._file.close()
+            try:
+                self._file.close()
+            except OSError:
+                self._cut_back()
 
 
 class RunFolder:
+    """The writer of one run's folder (``prepare`` made it): each method writes whole
+    files atomically and raises RunFolderError on failure."""
+
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.frames_dir = self.path / "frames"
-        self.frames_dir.mkdir(parents=True, exist_ok=True)
         self._pvd_entries: list[tuple[float, str]] = []
         self.frame_count = 0
 
     def write_config(self, config_dict: dict) -> None:
-        toml_writer.dump(config_dict, self.path / "config.toml")
+        with atomic_write(self.path / "config.toml") as tmp:
+            toml_writer.dump(config_dict, tmp)
 
     def write_json(self, name: str, data: dict) -> Path:
         path = self.path / name
-        path.write_text(json.dumps(_jsonable(data), indent=2) + "\n", encoding="utf-8")
+        write_json(path, data)
         return path
 
     def csv(self, name: str, columns: list[str]) -> CsvLog:
         return CsvLog(self.path / name, columns)
 
     def write_walls(self, x: np.ndarray) -> None:
-        write_vtp(self.path / "walls.vtp", x)
-        np.save(self.path / "walls.npy", x)
+        with atomic_write(self.path / "walls.vtp") as tmp:
+            write_vtp(tmp, x)
+        with atomic_write(self.path / "walls.npy") as tmp, open(tmp, "wb") as f:
+            np.save(f, x)
 
     def write_frame(self, time: float, phase: str, state: dict[str, np.ndarray],
                     suffix: str = "") -> Path:
-        """One frame: npz with every array of ``state`` plus the time, and a VTK copy."""
+        """One frame: npz with every array of ``state`` plus the time, and a VTK copy, then
+        the pvd index listing it. The frame is whole or absent: if any of its files fails,
+        those already written are removed and the index is left as it was."""
         stem = f"frame_{self.frame_count:05d}{suffix}"
-        npz = self.frames_dir / f"{stem}.npz"
-        np.savez_compressed(npz, time=np.float64(time), phase=phase, **state)
-        point_data = {k: v for k, v in state.items() if k not in ("x", "walls_x")}
-        write_vtp(self.frames_dir / f"{stem}.vtp", state["x"], point_data, {"TIME": time})
-        self._pvd_entries.append((time, f"frames/{stem}.vtp"))
-        write_pvd(self.path / "frames.pvd", self._pvd_entries)
+        npz, vtp = self.frames_dir / f"{stem}.npz", self.frames_dir / f"{stem}.vtp"
+        try:
+            with atomic_write(npz) as tmp, open(tmp, "wb") as f:
+                np.savez_compressed(f, time=np.float64(time), phase=phase, **state)
+            point_data = {k: v for k, v in state.items() if k not in ("x", "walls_x")}
+            with atomic_write(vtp) as tmp:
+                write_vtp(tmp, state["x"], point_data, {"TIME": time})
+            entries = self._pvd_entries + [(time, f"frames/{stem}.vtp")]
+            with atomic_write(self.path / "frames.pvd") as tmp:
+                write_pvd(tmp, entries)
+        except BaseException:
+            for p in (npz, vtp):
+                with contextlib.suppress(OSError):
+                    p.unlink()
+            raise
+        self._pvd_entries = entries
         self.frame_count += 1
         return npz
+
+    def listing(self) -> str:
+        """What the folder holds, in a few words (for the message of a run that stops)."""
+        names = sorted(p.name for p in self.path.iterdir()
+                       if p.is_file() and not p.name.startswith(".")) if self.path.is_dir() else []
+        frames = self.frame_count
+        last = f", the last frames/{self._pvd_entries[-1][1].split('/')[-1][:-4]}.*" \
+            if frames else ""
+        return (", ".join(names) or "nothing") + f"; {frames} frame{'s' * (frames != 1)}{last}"
+
+
+def write_json(path: str | Path, data: dict) -> None:
+    """``data`` as indented JSON at ``path``, atomically (NaN and inf as null)."""
+    with atomic_write(path) as tmp:
+        tmp.write_text(json.dumps(_jsonable(data), indent=2) + "\n", encoding="utf-8")
 
 
 def _jsonable(value):
@@ -97,3 +241,42 @@ def _jsonable(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+# ---------------------------------------------------------------- reading a run folder
+def frame_files(run_dir: str | Path) -> list[Path]:
+    """The run's frames (npz) in the order written, the last state of a run that stopped
+    included; RunFolderError if it has none."""
+    files = sorted(Path(run_dir, "frames").glob("frame_*.npz"))
+    if not files:
+        raise RunFolderError(Path(run_dir, "frames"), "holds no frame_*.npz: the run wrote no "
+                             "frame (run.output_interval = 0, or it stopped before the first)")
+    return files
+
+
+def read_frame(path: str | Path) -> dict[str, np.ndarray]:
+    """Every array of one frame's npz, or RunFolderError naming it and why it cannot be read."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return {k: f[k] for k in f.files}
+    except FileNotFoundError:
+        raise RunFolderError(path, "missing") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as err:
+        raise RunFolderError(path, f"not a readable frame ({type(err).__name__}: {err})") from None
+
+
+def read_text(path: str | Path) -> str:
+    """A text file of a run folder (or a config), or RunFolderError naming it and, for bytes
+    that are not UTF-8, the offset of the first."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise RunFolderError(path, "missing") from None
+    except OSError as err:
+        raise RunFolderError(path, _reason(err)) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise RunFolderError(path, f"not UTF-8 text: byte 0x{data[err.start]:02x} at offset "
+                             f"{err.start}") from None

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from ..config.schema import SceneConfig
+from ..io.run_folder import atomic_write, frame_files
 from .frame import FrameRenderer
-from .snapshot import Snapshot, frame_files, load_walls
+from .snapshot import Snapshot, load_walls
 from .video import VideoError, VideoWriter
 
 __all__ = ["FrameRenderer", "Snapshot", "VideoError", "VideoWriter", "LiveVideo",
@@ -23,7 +24,8 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     from PIL import Image
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
+    with atomic_write(path) as tmp:
+        Image.fromarray(image).save(tmp, format="PNG")
     return path
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.run_folder import RunFolderError, read_frame
 from ..validation.interfaces import SOIL, WATER
 
 PHASE_CODES = {"water": WATER, "soil": SOIL, "sediment": SOIL}
@@ -45,22 +46,18 @@ class Snapshot:
 
     @classmethod
     def load(cls, path: str | Path) -> "Snapshot":
-        with np.load(path, allow_pickle=False) as f:
-            data = {k: f[k] for k in f.files}
+        data = read_frame(path)
         time, phase = float(data.pop("time")), data.pop("phase")
         return cls.from_arrays(time, phase[()] if phase.ndim == 0 else phase, data)
-
-
-def frame_files(run_dir: str | Path) -> list[Path]:
-    """The run's frames in time order (the last state of a failed run included)."""
-    files = sorted(Path(run_dir, "frames").glob("frame_*.npz"))
-    if not files:
-        raise FileNotFoundError(f"{Path(run_dir) / 'frames'} holds no frame_*.npz: was the run "
-                                "made with run.output_interval = 0?")
-    return files
 
 
 def load_walls(run_dir: str | Path) -> np.ndarray:
     """Ghost particle positions of a run folder ((0, 2) if it has none)."""
     path = Path(run_dir, "walls.npy")
-    return np.load(path) if path.exists() else np.zeros((0, 2))
+    if not path.exists():
+        return np.zeros((0, 2))
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as err:
+        raise RunFolderError(path, f"not a readable array ({type(err).__name__}: {err})") \
+            from None

@@ -13,25 +13,31 @@ from pathlib import Path
 import numpy as np
 
 from ..config.schema import SceneConfig
+from ..io.run_folder import RunFolderError, atomic_write, frame_files, read_frame, read_text
 from . import metrics, plots
 from .reference import load_points, load_series
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
-    """A numeric CSV with a header as columns of float arrays."""
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+    """A numeric CSV with a header as columns of float arrays; RunFolderError naming the
+    file (and the row) where it cannot be read."""
+    rows = list(csv.reader(read_text(path).splitlines()))
+    if not rows:
+        raise RunFolderError(path, "empty: not even its header was written")
     header, body = rows[0], rows[1:]
-    data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
+    for i, row in enumerate(body, 2):
+        if len(row) != len(header):
+            raise RunFolderError(path, f"line {i} has {len(row)} values, the header "
+                                 f"{len(header)}")
+    try:
+        data = np.array(body, dtype=np.float64).reshape(len(body), len(header))
+    except ValueError as err:
+        raise RunFolderError(path, f"not numbers: {err}") from None
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
 def last_frame(run_dir: Path) -> dict[str, np.ndarray]:
-    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
-    if not frames:
-        raise FileNotFoundError(f"{run_dir}/frames holds no frame_*.npz")
-    with np.load(frames[-1]) as data:
-        return {k: data[k] for k in data.files}
+    return read_frame(frame_files(run_dir)[-1])
 
 
 def _gravity(cfg: SceneConfig) -> float:
@@ -268,15 +274,9 @@ def _soil_collapse(cfg: SceneConfig, run_dir: Path) -> dict:
 
 def frame_near(run_dir: Path, t: float) -> dict[str, np.ndarray]:
     """The saved frame whose time is nearest t (the last state of a failed run included)."""
-    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
-    if not frames:
-        raise FileNotFoundError(f"{run_dir}/frames holds no frame_*.npz")
-    times = []
-    for f in frames:
-        with np.load(f) as data:
-            times.append(float(data["time"]))
-    with np.load(frames[int(np.argmin(np.abs(np.array(times) - t)))]) as data:
-        return {k: data[k] for k in data.files}
+    frames = frame_files(run_dir)
+    times = [float(read_frame(f)["time"]) for f in frames]
+    return read_frame(frames[int(np.argmin(np.abs(np.array(times) - t)))])
 
 
 FRONT_GAP_BINS = 3     # dry bins the water's front may skip (the thin tip breaks into drops)
@@ -323,7 +323,7 @@ def _interfaces(cfg: SceneConfig, run_dir: Path) -> dict:
                 {"file": r.file, "interface": r.interface, "label": r.label,
                  **profile_rmse(prof["x"], prof[r.interface], *load_points(r.file))}
                 for r in compared]
-    with open(run_dir / "interfaces.csv", "w", encoding="utf-8") as fh:
+    with atomic_write(run_dir / "interfaces.csv") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write("time_s,x_m,z1_m,z2_m,z3_m\n")
         for r in rows:
             fh.write(",".join(f"{v:.6g}" for v in r) + "\n")
@@ -348,11 +348,11 @@ def darcy_history(cfg: SceneConfig, run_dir: Path) -> dict[str, np.ndarray]:
     if cfg.tank is not None:
         lo[0], hi[0] = max(lo[0], cfg.tank.min[0] + margin), min(hi[0], cfg.tank.max[0] - margin)
     rows = []
-    for path in sorted((run_dir / "frames").glob("frame_*.npz")):
-        with np.load(path) as f:
-            water = np.broadcast_to(f["phase"], f["x"].shape[:1]) == WATER
-            x, v, p = f["x"][water], f["v"][water], f["p"][water]
-            t = float(f["time"])
+    for path in frame_files(run_dir):
+        f = read_frame(path)
+        water = np.broadcast_to(f["phase"], f["x"].shape[:1]) == WATER
+        x, v, p = f["x"][water], f["v"][water], f["p"][water]
+        t = float(f["time"])
         core = (np.all((x >= lo) & (x <= hi), axis=1) & (x[:, 1] >= x[:, 1].min() + margin)
                 & (x[:, 1] <= x[:, 1].max() - margin))
         speed = v[core] @ down
@@ -502,21 +502,21 @@ def _scour(cfg: SceneConfig, run_dir: Path) -> dict:
     lo = cfg.tank.min[0] if cfg.tank is not None else cfg.domain.min[0]
     hi = cfg.tank.max[0] if cfg.tank is not None else cfg.domain.max[0]
     rows = []
-    for path in sorted((run_dir / "frames").glob("frame_*.npz")):
-        with np.load(path) as f:
-            phase = np.broadcast_to(f["phase"], f["x"].shape[:1])
-            soil = phase == SOIL
-            m = scour_metrics(f["x"][soil], f["sigma"][soil][:, 1, 1], dx, top, axis,
-                              (lo, hi), cfg.materials.soil.density, _gravity(cfg),
-                              sc.stress_fraction)
-            m["jet_speed_m_s"] = m["jet_width_m"] = float("nan")
-            if jet is not None:
-                water = phase == WATER
-                m["jet_speed_m_s"], m["jet_width_m"] = jet_column(
-                    f["x"][water], f["v"][water], jet.position, direction, jet.speed,
-                    jet.width, 0.5 * to_bed, dx)
-            rows.append((float(f["time"]), m))
-    with open(run_dir / "scour.csv", "w", encoding="utf-8") as fh:
+    for path in frame_files(run_dir):
+        f = read_frame(path)
+        phase = np.broadcast_to(f["phase"], f["x"].shape[:1])
+        soil = phase == SOIL
+        m = scour_metrics(f["x"][soil], f["sigma"][soil][:, 1, 1], dx, top, axis,
+                          (lo, hi), cfg.materials.soil.density, _gravity(cfg),
+                          sc.stress_fraction)
+        m["jet_speed_m_s"] = m["jet_width_m"] = float("nan")
+        if jet is not None:
+            water = phase == WATER
+            m["jet_speed_m_s"], m["jet_width_m"] = jet_column(
+                f["x"][water], f["v"][water], jet.position, direction, jet.speed,
+                jet.width, 0.5 * to_bed, dx)
+        rows.append((float(f["time"]), m))
+    with atomic_write(run_dir / "scour.csv") as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write("time_s," + ",".join(SCOUR_COLUMNS) + "\n")
         for t, m in rows:
             fh.write(",".join(f"{v:.6g}" for v in (t, *(m[c] for c in SCOUR_COLUMNS))) + "\n")
@@ -590,6 +590,9 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
         if getattr(v, name) is not None:
             out[name] = evaluate(cfg, run_dir)
     series = read_csv(run_dir / "series.csv")
+    if series["time_s"].size == 0:
+        raise RunFolderError(run_dir / "series.csv", "holds no rows: the run stopped before "
+                             "its first")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
     out["energy"] = {"initial_J": float(e[0]), "final_J": float(e[-1]),

@@ -18,6 +18,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter
 from numpy.typing import ArrayLike
 
+from ..io.run_folder import atomic_write
+
 Series = tuple[ArrayLike, ArrayLike]
 
 _DPI = 120
@@ -42,7 +44,8 @@ def _save(fig: Figure, path: str | pathlib.Path,
     out = pathlib.Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout(rect=rect)
-    fig.savefig(out, format="png", dpi=_DPI)
+    with atomic_write(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=_DPI)
     return out
 
 

@@ -11,6 +11,8 @@ import pathlib
 
 import numpy as np
 
+from ..io.run_folder import read_text
+
 # The reference files and their PROVENANCE.md live beside this sub-package.
 REFERENCE_DIR = pathlib.Path(__file__).resolve().parent.parent / "reference"
 
@@ -39,8 +41,8 @@ def reference_path(relative: str | pathlib.PurePath) -> pathlib.Path:
 
 def _read_rows(path: pathlib.Path) -> list[list[str]]:
     """Non-empty CSV rows of a file, each field stripped of surrounding spaces."""
-    with path.open(newline="") as handle:
-        return [[field.strip() for field in row] for row in csv.reader(handle) if row]
+    lines = read_text(path).splitlines()
+    return [[field.strip() for field in row] for row in csv.reader(lines) if row]
 
 
 def _column_index(header: list[str], column: str | int, path: pathlib.Path) -> int:

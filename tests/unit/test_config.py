@@ -648,9 +648,9 @@ GATE_AND_SKELETON_BAD_INPUTS = [
                          GATE_AND_SKELETON_BAD_INPUTS,
                          ids=[row[2] + " " + row[3] for row in GATE_AND_SKELETON_BAD_INPUTS])
 def test_gate_and_skeleton_keys_are_checked(config, override, key, shown, phrase):
-    from taichi_sph.config.loader import _read_toml      # the raw dict, its base merged in
+    from taichi_sph.config.loader import raw_config      # the raw dict, its base merged in
 
-    raw = _read_toml(REPO / "configs" / config, [])
+    raw = raw_config(REPO / "configs" / config)
     apply_overrides(raw, [override])
     _assert_rejected(raw, Path(config).name, key, shown, phrase)
 
@@ -673,9 +673,9 @@ INFLOW_BAD_INPUTS = [
 @pytest.mark.parametrize("override, key, shown, phrase", INFLOW_BAD_INPUTS,
                          ids=[row[1] for row in INFLOW_BAD_INPUTS])
 def test_inflow_keys_are_checked(override, key, shown, phrase):
-    from taichi_sph.config.loader import _read_toml
+    from taichi_sph.config.loader import raw_config
 
-    raw = _read_toml(REPO / "configs" / "jet_vertical.toml", [])
+    raw = raw_config(REPO / "configs" / "jet_vertical.toml")
     apply_overrides(raw, [override])
     _assert_rejected(raw, "jet_vertical.toml", key, shown, phrase)
 
