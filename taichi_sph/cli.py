@@ -191,9 +191,6 @@ def _command(args) -> int:
             _print_check(info)
         return 0
 
-    from .core.backend import BackendError
-    from .driver import run_case
-    from .solver.simulation import InstabilityError
     if args.command == "run" and args.gui:
         from .render.sandbox import run_sandbox
         return run_sandbox(cfg, max_frames=args.gui_frames, screenshot=args.screenshot)
@@ -202,8 +199,14 @@ def _command(args) -> int:
               "(the simulated time between video frames)", file=sys.stderr)
         return EXIT_CONFIG
     out = Path(args.out) if args.out else _default_out(cfg)
-    from .driver import Terminated
-    from .io.run_folder import RunFolderError
+    from .io.run_folder import RunFolderError, refusal
+    refused = refusal(out, args.overwrite)        # before Taichi is even imported
+    if refused is not None:
+        print(f"taichi-sph: run folder {refused}", file=sys.stderr)
+        return EXIT_CONFIG
+    from .core.backend import BackendError
+    from .driver import Terminated, run_case
+    from .solver.simulation import InstabilityError
     try:
         result = run_case(cfg, out, progress=not args.quiet, video=args.video,
                           overwrite=args.overwrite)

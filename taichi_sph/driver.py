@@ -25,7 +25,7 @@ import numpy as np
 from . import __version__, diagnostics
 from .config import SceneConfig, config_to_dict
 from .io.progress import Progress
-from .io.run_folder import RunFolder, RunFolderError, prepare
+from .io.run_folder import RunFolder, RunFolderError, prepare, refusal
 from .scene import budget, build_scene
 from .solver.plan import build_plan
 
@@ -126,6 +126,9 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
     from .core.backend import init_taichi  # taichi is imported only when a run starts
 
     info, scene, plan = describe(cfg)
+    refused = refusal(out_dir, overwrite)      # before Taichi starts: a refusal is quick
+    if refused is not None:
+        raise refused
     backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
                           kernel_profiler=kernel_profiler)   # a refused backend leaves no folder
     folder = RunFolder(prepare(out_dir, overwrite))

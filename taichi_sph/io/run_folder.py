@@ -78,33 +78,55 @@ def atomic_write(path: str | Path):
         raise
 
 
-def prepare(path: str | Path, overwrite: bool = False) -> Path:
-    """Make ``path`` an empty run folder, marked as a run's, or raise RunFolderError: a path
-    that is a file or lies under one, a folder this process cannot write, or a non-empty
-    folder, unless ``overwrite`` and it is a run's folder (it holds the marker, or the
-    run.json of a run from before the marker), which is then emptied."""
+def refusal(path: str | Path, overwrite: bool = False) -> RunFolderError | None:
+    """Why ``prepare`` would refuse ``path`` without touching it (None: it would not): a
+    path that is a file or lies under one, or a non-empty folder, unless ``overwrite`` and
+    it is a run's folder (it holds the marker, or the run.json of a run from before it)."""
     path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise RunFolderError(path, "exists and is not a folder")
-    if path.is_dir():
+    for above in [path, *path.parents]:
+        if above.exists():
+            if not above.is_dir():
+                return RunFolderError(path, "exists and is not a folder" if above == path
+                                      else f"lies under {above}, which is a file")
+            break
+    if not path.is_dir():
+        return None
+    try:
         entries = sorted(p.name for p in path.iterdir())
-        if entries:
-            shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
-            ours = MARKER in entries or "run.json" in entries
-            if not overwrite:
-                what = "another run" if ours else "files"
-                raise RunFolderError(path, f"is not empty: it holds {what} ({shown}); choose "
-                                     "another --out" + (", or --overwrite to empty it first"
-                                                        if ours else ""))
-            if not ours:
-                raise RunFolderError(path, f"is not empty and is not a run's folder (no "
-                                     f"{MARKER} or run.json among {shown}): --overwrite "
-                                     "empties run folders only")
-            try:
-                for p in path.iterdir():
-                    shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
-            except OSError as err:
-                raise RunFolderError(path, f"cannot be emptied: {_reason(err)}") from None
+    except OSError as err:
+        return RunFolderError(path, f"cannot be read: {_reason(err)}")
+    if not entries:
+        return None
+    visible = [e for e in entries if not e.startswith(".")] or entries
+    shown = ", ".join(visible[:4]) + (", ..." if len(visible) > 4 else "")
+    ours = MARKER in entries or "run.json" in entries
+    if not overwrite:
+        what = "another run" if ours else "files"
+        return RunFolderError(path, f"is not empty: it holds {what} ({shown}); choose another "
+                              "--out" + (", or --overwrite to empty it first" if ours else ""))
+    if not ours:
+        return RunFolderError(path, f"is not empty and is not a run's folder (no {MARKER} or "
+                              f"run.json among {shown}): --overwrite empties run folders only")
+    return None
+
+
+def prepare(path: str | Path, overwrite: bool = False) -> Path:
+    """Make ``path`` an empty run folder, marked as a run's, or raise RunFolderError: the
+    folders ``refusal`` refuses, or one this process cannot write. With ``overwrite`` a
+    run's folder is emptied first."""
+    path = Path(path)
+    refused = refusal(path, overwrite)
+    if refused is not None:
+        raise refused
+    if path.is_dir():
+        try:
+            for entry in path.iterdir():
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink()
+        except OSError as err:
+            raise RunFolderError(path, f"cannot be emptied: {_reason(err)}") from None
     try:
         (path / "frames").mkdir(parents=True, exist_ok=True)
         (path / MARKER).write_text("a taichi-sph run folder\n", encoding="utf-8")
