@@ -84,7 +84,8 @@ def main():
         data = json.loads(results.read_text())
     else:
         import taichi
-        data = {"day": time.strftime("%Y-%m-%d"), "taichi": taichi.__version__,
+        data = {"day": time.strftime("%Y-%m-%d"),
+                "taichi": ".".join(str(v) for v in taichi.__version__),
                 "rows": [measure(*c) for c in CASES]}
         results.write_text(json.dumps(data, indent=2) + "\n")
     write_table(data["rows"], ROOT / "benchmarks" / "RESULTS_memory.md", data["day"],
