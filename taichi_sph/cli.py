@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -166,6 +167,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as err:       # outside a run: nothing of a run folder to keep
         print(f"taichi-sph: {err or 'interrupted'}", file=sys.stderr)
         return 128 + err.signum if isinstance(err, Terminated) else 130
+    except BrokenPipeError:                # the reader went away (taichi-sph check | head)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 def _command(args) -> int:
