@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from taichi_sph.io.vtk import read_vtp
+from conftest import signalled_run
 
 pytestmark = pytest.mark.physics
 REPO = Path(__file__).resolve().parents[2]
@@ -98,31 +99,9 @@ def test_more_threads_than_cores_are_refused_before_any_thread_starts(tmp_path):
     assert "run.cpu_threads = 100000" in proc.stderr and not (tmp_path / "t").exists()
 
 
-def _signalled_run(out: Path, signum: int):
-    """A long dam break, sent ``signum`` once its series has a few rows."""
-    proc = subprocess.Popen([sys.executable, "-m", "taichi_sph", "run", "configs/dam_break.toml",
-                             "--set", "run.end_time=100.0", "--set", "run.output_interval=0.01",
-                             "--out", str(out), "--quiet"], cwd=REPO,
-                            stderr=subprocess.PIPE, text=True)
-    try:
-        series = out / "series.csv"
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and not (series.is_file()
-                                                   and series.read_text().count("\n") > 5):
-            time.sleep(0.2)
-        proc.send_signal(signum)
-        sent = time.monotonic()
-        _, err = proc.communicate(timeout=120)
-        return proc.returncode, err, time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-
-
 def test_sigterm_stops_the_run_as_ctrl_c_does_and_keeps_what_it_wrote(tmp_path, cli):
     out = tmp_path / "term"
-    code, err, took = _signalled_run(out, signal.SIGTERM)
+    code, err, took = signalled_run(out, signal.SIGTERM, "run.output_interval=0.01")
     assert code == 128 + signal.SIGTERM, err
     assert took < 5 and "Traceback" not in err
     assert "terminated by SIGTERM" in err and f"the run folder {out} keeps" in err

@@ -1,7 +1,5 @@
 """What a run leaves behind, from the command line, and how an unstable run stops."""
 import json
-import subprocess
-import sys
 import tomllib
 
 import numpy as np
@@ -9,6 +7,7 @@ import pytest
 
 from taichi_sph.config import config_from_dict, load_config
 from taichi_sph.io.vtk import read_vtp
+from conftest import signalled_run
 
 pytestmark = pytest.mark.physics
 
@@ -112,32 +111,12 @@ def test_bad_config_fails_before_taichi_starts(tmp_path, cli):
 
 
 def test_interrupted_run_keeps_its_output(tmp_path):
-    """Ctrl-C in the middle of a run: exit 130, summary says so, last state kept. The run is
-    long (100 s simulated), so it is still running when the signal comes. The child starts
-    with SIGINT at its default: a suite run in the background (`.ci/run &`) hands its
-    children SIGINT ignored, and Python then never raises KeyboardInterrupt, so the run
-    would go on to its end (it did, twice). A child that outlives the test is killed."""
+    """Ctrl-C in the middle of a run: exit 130, summary says so, last state kept."""
     import signal
-    import time
 
     out = tmp_path / "stop"
-    proc = subprocess.Popen([sys.executable, "-m", "taichi_sph", "run", "configs/dam_break.toml",
-                             "--set", "run.end_time=100.0", "--out", str(out), "--quiet"],
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        series = out / "series.csv"
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and not (series.is_file()
-                                                   and series.read_text().count("\n") > 5):
-            time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, err
+    code, err, _ = signalled_run(out, signal.SIGINT)
+    assert code == 130, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] > 0
     assert list((out / "frames").glob("*_interrupted.npz"))
