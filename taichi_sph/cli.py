@@ -289,7 +289,26 @@ def _validate_existing(run_dir: Path) -> int:
     except RunFolderError as err:
         print(f"taichi-sph: cannot validate {run_dir}: {err}", file=sys.stderr)
         return EXIT_CONFIG
+    except (ValueError, IndexError, KeyError, ZeroDivisionError) as err:
+        stopped = _stopped_early(run_dir)
+        if stopped is None:                  # a completed run's metrics failing is a bug
+            raise
+        print(f"taichi-sph: cannot validate {run_dir}: the run stopped ({stopped}) too early "
+              f"for its metrics ({type(err).__name__}: {err})", file=sys.stderr)
+        return EXIT_CONFIG
     return 0
+
+
+def _stopped_early(run_dir: Path) -> str | None:
+    """How a run folder's run ended, if not completed ("interrupted at t = 0.01 s", or "no
+    summary" for a run killed outright); None for a completed run."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return "no summary"
+    if summary.get("status") in ("completed", "stopped at run.max_steps"):
+        return None
+    return f"{summary.get('status')} at t = {summary.get('simulated_time_s', 0):.4g} s"
 
 
 def _write_validation(cfg, run_dir: Path) -> None:

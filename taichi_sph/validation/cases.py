@@ -565,6 +565,10 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     run_dir = Path(run_dir)
     v = cfg.validation
     out: dict = {}
+    series = read_csv(run_dir / "series.csv")
+    if series["time_s"].size == 0:
+        raise RunFolderError(run_dir / "series.csv", "holds no rows: the run stopped before "
+                             "its first")
     if v.probes:
         out["probes"] = {}
         for name, (T, P, ref) in normalised_probes(cfg, run_dir).items():
@@ -589,10 +593,6 @@ def evaluate_run(cfg: SceneConfig, run_dir: str | Path) -> dict:
     for name, evaluate in FRAME_CHECKS.items():     # each [validation] table that reads frames
         if getattr(v, name) is not None:
             out[name] = evaluate(cfg, run_dir)
-    series = read_csv(run_dir / "series.csv")
-    if series["time_s"].size == 0:
-        raise RunFolderError(run_dir / "series.csv", "holds no rows: the run stopped before "
-                             "its first")
     e = series["total_J"]
     scale = max(abs(e[0]), 1e-30)
     out["energy"] = {"initial_J": float(e[0]), "final_J": float(e[-1]),

@@ -143,13 +143,15 @@ def test_a_write_that_fails_stops_the_run_with_a_failed_summary(tmp_path, monkey
     assert "2 frames" in info.value.kept
 
 
-def test_ctrl_c_in_the_compile_says_what_it_kept(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("where", ["__init__", "step"])
+def test_ctrl_c_in_the_compile_says_what_it_kept(tmp_path, monkeypatch, capsys, where):
+    """Ctrl-C while the fields are made (``__init__``) or the first step compiles."""
     from taichi_sph import cli
     from taichi_sph.solver.simulation import Simulation
 
-    def interrupted(self):
+    def interrupted(self, *args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(Simulation, "step", interrupted)      # the first step compiles
+    monkeypatch.setattr(Simulation, where, interrupted)
     out = tmp_path / "early"
     code = cli.main(["run", "configs/dam_break.toml", "--out", str(out), *TINY])
     err = capsys.readouterr().err
@@ -157,12 +159,16 @@ def test_ctrl_c_in_the_compile_says_what_it_kept(tmp_path, monkeypatch, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == 0
     kept = err.split("keeps ", 1)[1]
-    for name in ("config.toml", "run.json", "series.csv", "summary.json"):
+    for name in ("config.toml", "run.json", "summary.json") + (("series.csv",) if where == "step"
+                                                               else ()):
         assert name in kept and (out / name).is_file()
     promised = [w.rstrip(".*,;") for w in kept.split() if w.startswith("frames/")]
     for stem in promised:
         assert list(out.glob(stem + ".*")), stem
-    assert summary["frames"] == len(_listed_frames_are_whole(out))
+    if summary["frames"]:
+        assert summary["frames"] == len(_listed_frames_are_whole(out))
+    else:
+        assert not (out / "frames.pvd").exists() and "0 frames" in kept
     assert cli.main(["validate", str(out)]) in (0, 2)          # read, or one line why not
     assert "Traceback" not in capsys.readouterr().err
 
