@@ -117,7 +117,13 @@ def _render_overrides(args) -> list[str]:
 
 
 def _default_out(cfg) -> Path:
-    return Path("runs") / f"{cfg.case.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    """runs/<case>-<date-time>, with -2, -3, ... if runs started in the same second."""
+    base = Path("runs") / f"{cfg.case.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    out, k = base, 1
+    while out.exists():
+        k += 1
+        out = base.with_name(f"{base.name}-{k}")
+    return out
 
 
 def _print_check(info: dict) -> None:
@@ -267,6 +273,10 @@ def _render(args) -> int:
     except (RunFolderError, VideoError) as err:
         print(f"taichi-sph: cannot render {run_dir}: {err}", file=sys.stderr)
         return EXIT_CONFIG
+    except OSError as err:                  # the video's encoder, on a full disk say
+        print(f"taichi-sph: cannot render {run_dir}: {err.filename or ''} "
+              f"{err.strerror or err}".replace("  ", " "), file=sys.stderr)
+        return EXIT_FAILED
     print(f"still: {result.still}")
     if result.gif:
         print(f"gif: {result.gif}")

@@ -196,7 +196,8 @@ def test_a_full_disk_ends_in_one_line_and_a_folder_validate_can_read(tmp_path, c
         summary = out / "summary.json"
         assert (summary.is_file() and json.loads(summary.read_text())["status"] == "failed") \
             or "summary.json could not be written either" in proc.stderr
-        again = cli("validate", str(out))
-        assert again.returncode in (0, 2) and "Traceback" not in again.stderr
+        for command in ("validate", "render"):
+            again = cli(command, str(out))
+            assert again.returncode in (0, 2, 4) and "Traceback" not in again.stderr, command
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)
