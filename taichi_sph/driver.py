@@ -5,8 +5,8 @@ when to sample probes, log series and write frames. A run that goes unstable, is
 interrupted (Ctrl-C, or SIGTERM/SIGHUP once ``handle_termination`` is on) or cannot write
 its folder stops with a summary whose ``status`` says which (``"unstable"``,
 ``"interrupted"``, ``"terminated"``, ``"failed"``) and the message, its last state as a
-frame where there is one and the disk allows it, then raises the cause, so nothing written
-before is lost.
+frame where there is one and the disk allows it (the summary is written before that frame
+and again after it), then raises the cause, so nothing written before is lost.
 """
 from __future__ import annotations
 
@@ -192,6 +192,31 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
         return ((sim.water.n if sim.water is not None else 0)
                 + (sim.soil.particles.n if sim.soil is not None else 0))
 
+    def make_summary() -> dict:
+        summary = {
+            "case": cfg.case.name, "status": status, "message": message,
+            "counts": scene.counts, "steps": sim.steps if sim is not None else 0,
+            "simulated_time_s": sim.time if sim is not None else 0.0,
+            # "run" is the stepping loop with its outputs; drawing the video is apart and in
+            # no rate (it is the renderer's cost, not the solver's).
+            "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
+                            "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
+            "particle_steps_per_s": ((particle_steps if varying else n_particles * steps_timed)
+                                     / run_s if run_s > 0 else None),
+            "mean_dt_s": sim.time / sim.steps if sim is not None and sim.steps else None,
+            "frames": folder.frame_count, "backend": run_info["backend"],
+            "taichi_version": backend["taichi_version"],
+            "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
+        }
+        if isinstance(failure, InstabilityError):   # where, when and why, for a script to read
+            summary["instability"] = {
+                "step": failure.step, "time_s": failure.time, "phase": failure.phase,
+                "particle": failure.particle, "reason": failure.reason,
+                "position_m": [float(c) for c in failure.position],
+                "velocity_m_s": [float(c) for c in failure.velocity]}
+        return summary
+
+
     wall_start = time.perf_counter()
     try:
         folder.write_config(config_to_dict(cfg))
@@ -273,6 +298,10 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
         message, failure = str(err) or "interrupted by the user", err
         if sim is not None and status != "failed":   # the last state, unless writing failed
             with contextlib.suppress(RunFolderError):
+                # the summary first: a large scene's last frame takes a while to write, and
+                # a scheduler's kill may follow its SIGTERM before it is done
+                folder.write_json("summary.json", make_summary())
+                state.summary_written = True
                 phase, last = _frame(_states(sim, phases), sim)
                 folder.write_frame(sim.time, phase, last, suffix=f"_{status}")
                 if live is not None:
@@ -293,27 +322,7 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
                 if failure is None:     # the run itself went well: this is why it failed
                     status, message, failure = "failed", str(err), err
 
-    summary = {
-        "case": cfg.case.name, "status": status, "message": message,
-        "counts": scene.counts, "steps": sim.steps if sim is not None else 0,
-        "simulated_time_s": sim.time if sim is not None else 0.0,
-        # "run" is the stepping loop with its outputs; drawing the video is apart and in
-        # no rate (it is the renderer's cost, not the solver's).
-        "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
-                        "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
-        "particle_steps_per_s": ((particle_steps if varying else n_particles * steps_timed)
-                                 / run_s if run_s > 0 else None),
-        "mean_dt_s": sim.time / sim.steps if sim is not None and sim.steps else None,
-        "frames": folder.frame_count, "backend": run_info["backend"],
-        "taichi_version": backend["taichi_version"],
-        "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
-    }
-    if isinstance(failure, InstabilityError):      # where, when and why, for a script to read
-        summary["instability"] = {
-            "step": failure.step, "time_s": failure.time, "phase": failure.phase,
-            "particle": failure.particle, "reason": failure.reason,
-            "position_m": [float(c) for c in failure.position],
-            "velocity_m_s": [float(c) for c in failure.velocity]}
+    summary = make_summary()
     if video_info is not None:
         summary["video"] = video_info
     if kernel_profiler:

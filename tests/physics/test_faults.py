@@ -153,6 +153,14 @@ def test_ctrl_c_in_the_compile_says_what_it_kept(tmp_path, monkeypatch, capsys, 
         raise KeyboardInterrupt
     monkeypatch.setattr(Simulation, where, interrupted)
     out = tmp_path / "early"
+    from taichi_sph.io.run_folder import RunFolder
+    write_frame, summary_first = RunFolder.write_frame, []
+
+    def last_state(self, time, phase, state, suffix=""):
+        if suffix:          # a kill during this write would still find the summary
+            summary_first.append((out / "summary.json").is_file())
+        return write_frame(self, time, phase, state, suffix)
+    monkeypatch.setattr(RunFolder, "write_frame", last_state)
     code = cli.main(["run", "configs/dam_break.toml", "--out", str(out), *TINY])
     err = capsys.readouterr().err
     assert code == 130 and "Traceback" not in err
@@ -165,6 +173,7 @@ def test_ctrl_c_in_the_compile_says_what_it_kept(tmp_path, monkeypatch, capsys, 
     promised = [w.rstrip(".*,;") for w in kept.split() if w.startswith("frames/")]
     for stem in promised:
         assert list(out.glob(stem + ".*")), stem
+    assert summary_first == ([True] if where == "step" else [])
     if summary["frames"]:
         assert summary["frames"] == len(_listed_frames_are_whole(out))
     else:
