@@ -155,6 +155,7 @@ def test_validate_on_a_folder_with_an_undecodable_file_says_which_in_one_line(tm
     repo = Path(__file__).resolve().parents[2]
     folder = prepare(tmp_path / "run")
     (folder / "config.toml").write_bytes((repo / "configs/dam_break.toml").read_bytes())
+    (folder / "series.csv").write_text("time_s,total_J\n0,1\n")
     (folder / "probes.csv").write_bytes(b"time_s,P1_p_Pa\n0,1\n\xff,2\n")
     assert cli.main(["validate", str(folder)]) == 2
     err = capsys.readouterr().err.strip()
