@@ -167,7 +167,7 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
 
     run_info = {**info, "backend": {k: v for k, v in backend.items() if k != "real"},
                 "taichi_sph_version": __version__, "python": platform.python_version(),
-                "machine": platform.machine(), "processor_count": _cpu_count()}
+                "machine": platform.machine(), "processor_count": budget.cores()}
     phases = [p for p, on in (("water", plan.has_water), ("soil", plan.has_soil)) if on]
     n_particles = sum(scene.counts[p] for p in phases)
     status, message, failure = "completed", "", None
@@ -215,7 +215,6 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
                 "position_m": [float(c) for c in failure.position],
                 "velocity_m_s": [float(c) for c in failure.velocity]}
         return summary
-
 
     wall_start = time.perf_counter()
     try:
@@ -474,8 +473,3 @@ def _peak_memory_mib() -> float | None:
         return None
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / (1024 * 1024 if sys.platform == "darwin" else 1024)   # bytes on macOS
-
-
-def _cpu_count() -> int:
-    import os
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

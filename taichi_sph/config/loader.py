@@ -711,17 +711,13 @@ def _key_source(key: str, names: list[str], layers: list[dict],
 def _read_toml(path: Path, key: str) -> dict:
     """One TOML file as a dict, or ConfigError naming it (missing, not UTF-8 with the byte's
     offset, not TOML)."""
+    from ..io.run_folder import RunFolderError, read_text
     if not path.is_file():
         raise ConfigError(key, str(path), "an existing TOML file")
     try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise ConfigError(key, str(path), f"a readable file ({err.strerror or err})") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ConfigError(key, str(path), f"UTF-8 text (TOML is): byte 0x{data[err.start]:02x} "
-                          f"at offset {err.start} is not") from None
+        text = read_text(path)
+    except RunFolderError as err:
+        raise ConfigError(key, str(path), f"a readable UTF-8 TOML file ({err.reason})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

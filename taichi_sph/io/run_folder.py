@@ -276,11 +276,12 @@ def frame_files(run_dir: str | Path) -> list[Path]:
     return files
 
 
-def read_frame(path: str | Path) -> dict[str, np.ndarray]:
-    """Every array of one frame's npz, or RunFolderError naming it and why it cannot be read."""
+def read_frame(path: str | Path, keys: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """The arrays ``keys`` (default: every one) of one frame's npz, or RunFolderError naming
+    it and why it cannot be read."""
     try:
         with np.load(path, allow_pickle=False) as f:
-            return {k: f[k] for k in f.files}
+            return {k: f[k] for k in (f.files if keys is None else keys)}
     except FileNotFoundError:
         raise RunFolderError(path, "missing") from None
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as err:

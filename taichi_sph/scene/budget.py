@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from ..config.loader import ConfigError, inflow_layers, wall_boxes
 from ..config.schema import SceneConfig
 from . import derived
+from .build import layers_entered
+from .lattice import lattice_counts
 
 MiB, GiB = 2.0 ** 20, 2.0 ** 30
 BASELINE_BYTES = 150 * MiB          # Python, numpy and the Taichi runtime, no particle yet
@@ -34,13 +36,7 @@ DEFAULT_SHARE = 0.8                 # of this machine's memory, with run.max_mem
 def lattice_count(lo, hi, dx: float) -> float:
     """How many points scene.lattice.fill_box puts in [lo, hi] at spacing dx, as a float
     (inf where it would overflow), without making them."""
-    n = 1.0
-    for a in range(2):
-        per_axis = (hi[a] - lo[a]) / dx
-        if not math.isfinite(per_axis):
-            return math.inf
-        n *= max(1.0, float(round(per_axis)))
-    return n
+    return math.prod(lattice_counts([hi[a] - lo[a] for a in range(2)], dx))
 
 
 def particle_counts(cfg: SceneConfig) -> dict[str, float]:
@@ -49,12 +45,9 @@ def particle_counts(cfg: SceneConfig) -> dict[str, float]:
     dx = cfg.numerics.dx
     water = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "water")
     soil = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "soil")
-    for f in cfg.inflows:
-        across = max(1.0, float(round(f.width / dx))) if math.isfinite(f.width / dx) else math.inf
-        layers = inflow_layers(cfg, f)
-        injected = across * (math.floor(f.speed * cfg.run.end_time / dx) + 1.0) \
-            if math.isfinite(f.speed * cfg.run.end_time / dx) else math.inf
-        water += across * layers + injected
+    for f in cfg.inflows:                 # the buffer, and all it lets in by the end
+        across = lattice_counts((f.width,), dx)[0]
+        water += across * (inflow_layers(cfg, f) + layers_entered(f.speed, cfg.run.end_time, dx))
     if cfg.run.max_particles:
         water = max(water, float(cfg.run.max_particles))
     walls = sum(lattice_count(lo, hi, dx) for _, lo, hi in wall_boxes(cfg))

@@ -9,6 +9,7 @@ plus the pressure of any water standing on it, in every direction.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -18,7 +19,7 @@ from ..config.loader import (ConfigError, face_into_wall, inflow_frame, inflow_l
                              wall_boxes)
 from ..config.schema import SceneConfig
 from . import derived
-from .lattice import fill_box
+from .lattice import fill_box, lattice_counts
 from .mirror import wall_images, wall_normals
 
 
@@ -60,7 +61,14 @@ class Inflow:
 
     def injected_by(self, t: float, dx: float) -> int:
         """At most how many particles it has added by time t (a layer per Δx/U)."""
-        return self.per_layer * (int(self.speed * t / dx) + 1)
+        return self.per_layer * int(layers_entered(self.speed, t, dx))
+
+
+def layers_entered(speed: float, t: float, dx: float) -> float:
+    """Layers an inflow at ``speed`` has let in by time t, one per Δx/U (inf where that
+    overflows: scene.budget counts scenes too large to make)."""
+    layers = speed * t / dx
+    return math.floor(layers) + 1.0 if math.isfinite(layers) else math.inf
 
 
 @dataclass
@@ -166,7 +174,7 @@ def _buffer(cfg: SceneConfig, index: int, c0: float) -> tuple[ParticleArrays, In
     f = cfg.inflows[index]
     dx = cfg.numerics.dx
     (ux, uy), (px, py) = inflow_frame(f)
-    across = max(1, int(round(f.width / dx)))
+    across = int(lattice_counts((f.width,), dx)[0])
     spacing = f.width / across
     layers = inflow_layers(cfg, f)
     s = (np.arange(across) + 0.5 - 0.5 * across) * spacing

@@ -1,7 +1,16 @@
 """Regular lattices that tile rectangles with particles."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def lattice_counts(extents, dx: float) -> list[float]:
+    """Points along each of ``extents`` at spacing about Δx: round(extent/Δx), at least 1;
+    floats, inf where that overflows (scene.budget counts scenes too large to make)."""
+    return [max(1.0, float(round(e / dx))) if math.isfinite(e / dx) else math.inf
+            for e in extents]
 
 
 def fill_box(lo, hi, dx: float) -> tuple[np.ndarray, float]:
@@ -15,7 +24,7 @@ def fill_box(lo, hi, dx: float) -> tuple[np.ndarray, float]:
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     extent = hi - lo
-    counts = np.maximum(1, np.rint(extent / dx).astype(np.int64))
+    counts = np.array([int(c) for c in lattice_counts(extent, dx)], dtype=np.int64)
     spacing = extent / counts
     axes = [lo[k] + (np.arange(counts[k]) + 0.5) * spacing[k] for k in range(2)]
     gx, gy = np.meshgrid(axes[0], axes[1], indexing="xy")

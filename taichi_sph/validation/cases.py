@@ -275,7 +275,7 @@ def _soil_collapse(cfg: SceneConfig, run_dir: Path) -> dict:
 def frame_near(run_dir: Path, t: float) -> dict[str, np.ndarray]:
     """The saved frame whose time is nearest t (the last state of a failed run included)."""
     frames = frame_files(run_dir)
-    times = [float(read_frame(f)["time"]) for f in frames]
+    times = [float(read_frame(f, ("time",))["time"]) for f in frames]
     return read_frame(frames[int(np.argmin(np.abs(np.array(times) - t)))])
 
 
