@@ -11,8 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 # The faces of the tank's boxes that water touches: (axis, side), side 1 = the upper face.
-TANK_WET_FACES = {"tank.floor": [(1, 1)], "tank.left": [(0, 1)], "tank.right": [(0, 0)],
-                  "tank.lid": [(1, 0)]}
+# A side wall's top is one: spray thrown over a wall lands on it and slides off (the jets),
+# and the ghosts under it then point up, not into the tank (the normal the water's wall terms
+# use; the mirror ghosts sample above it). A ghost as near the top as the inner face keeps
+# the inner face.
+TANK_WET_FACES = {"tank.floor": [(1, 1)], "tank.left": [(0, 1), (1, 1)],
+                  "tank.right": [(0, 0), (1, 1)], "tank.lid": [(1, 0)]}
 ALL_FACES = [(0, 0), (0, 1), (1, 0), (1, 1)]
 
 

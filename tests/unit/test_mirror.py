@@ -27,9 +27,17 @@ def test_tank_ghosts_mirror_across_their_wetted_face_and_corners():
     np.testing.assert_allclose(m, [3.22 - 2.5 * dx, g[1]], atol=1e-12)
     g, m = _mirror_of(scene, [-2.5 * dx, -1.5 * dx])          # under the corner: through it
     np.testing.assert_allclose(m, -g, atol=1e-12)
-    # every image lies in the tank's water side, at the ghost's distance from the wall
-    assert np.all(scene.wall_mirror[:, 0] > 0) and np.all(scene.wall_mirror[:, 0] < 3.22)
-    assert np.all(scene.wall_mirror[:, 1] > 0)
+    g, m = _mirror_of(scene, [3.22 + 2.5 * dx, 1.8 - 0.5 * dx])   # right wall's top: up
+    np.testing.assert_allclose(m, [g[0], 1.8 + 0.5 * dx], atol=1e-12)
+    g, m = _mirror_of(scene, [3.22 + 0.5 * dx, 1.8 - 0.5 * dx])   # as near both: the inner face
+    np.testing.assert_allclose(m, [3.22 - 0.5 * dx, g[1]], atol=1e-12)
+    # every image lies in the tank's water side or over a wall's top, at the ghost's
+    # distance from the wall
+    inside = (scene.wall_mirror[:, 0] > 0) & (scene.wall_mirror[:, 0] < 3.22)
+    over_top = scene.wall_mirror[:, 1] > 1.8
+    assert np.all(inside | over_top) and np.all(scene.wall_mirror[:, 1] > 0)
+    np.testing.assert_allclose(scene.wall_mirror[over_top, 1] - 1.8,
+                               1.8 - scene.wall_x[over_top, 1], atol=1e-12)
 
 
 def test_wall_normals_are_unit_and_point_to_the_water():
@@ -40,6 +48,7 @@ def test_wall_normals_are_unit_and_point_to_the_water():
     for point, expected in [([-0.5 * dx, 0.2925], [1.0, 0.0]),          # left wall
                             ([1.0, -1.5 * dx], [0.0, 1.0]),             # floor
                             ([3.22 + 2.5 * dx, 0.5025], [-1.0, 0.0]),   # right wall
+                            ([3.22 + 2.5 * dx, 1.8 - 0.5 * dx], [0.0, 1.0]),   # its top
                             ([-2.5 * dx, -2.5 * dx], None)]:            # corner: towards it
         i = int(np.argmin(np.sum((scene.wall_x - point) ** 2, axis=1)))
         if expected is None:
