@@ -27,7 +27,7 @@ from .schema import SceneConfig
 
 
 # The numerics keys that tune the mirror ghosts (numerics.water_wall = "mirror_ghosts") only.
-MIRROR_GHOST_KEYS = ("wall_normal", "wall_artificial_viscosity")
+MIRROR_GHOST_KEYS = ("wall_normal",)
 
 
 class ConfigError(ValueError):

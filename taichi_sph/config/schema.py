@@ -116,7 +116,7 @@ class NumericsConfig:
         "around each with the hydrostatic term, the wall's own velocity in the continuity, "
         "free slip; Adami et al. 2012) or mirror_ghosts (the earlier default: ghosts taking "
         "the water's values around their mirror points, the velocity mirrored, tuned by "
-        "ghost_sampling, wall_normal and wall_artificial_viscosity; it compresses the water "
+        "ghost_sampling and wall_normal; it compresses the water "
         "next to a wall, the dam break's P1 plateau +28%). See benchmarks/WALL_STUDY.md",
         "adami2012")
     ghost_sampling: GhostSampling = doc(
@@ -154,10 +154,12 @@ class NumericsConfig:
         "and its mirror images of Marrone et al. 2011 (the ghost's ρ carries the Adami "
         "hydrostatic part, which the fourtakas2019 variant takes out): it smooths the water's "
         "density along walls", False)
-    wall_artificial_viscosity: bool = doc(
-        "mirror ghosts only: apply the water's artificial viscosity (E3–E6) against them too, "
-        "to the normal velocity only (the wall stays free-slip): it damps impacts on walls",
-        True)
+    wall_artificial_viscosity: bool | None = doc(
+        "apply the water's artificial viscosity (E3–E6) against the wall too, to the velocity "
+        "normal to it only (the wall stays free-slip): it damps impacts on walls. Not given: "
+        "true with the mirror ghosts, false with the dummy particles, where it moves the dam "
+        "break's 60 mm point off De Courcy et al. 2024 (RMSE 0.074 to 0.097 at H/Δx = 40); the "
+        "jets set it, to stop spray at the walls' corners. See benchmarks/WALL_STUDY.md", None)
     wall_continuity: WallContinuity = doc(
         "continuity (E2) of water with ghosts within its kernel: standard (the sum as "
         "written) or renormalised (the velocity divergence taken as tr(G B⁻¹) with Marrone "
@@ -232,6 +234,13 @@ class NumericsConfig:
         "position (0: the regular lattice). For stress tests: benchmarks/STABILITY.md", 0.0)
     jitter_seed: int = doc("seed of initial_jitter's random numbers (the same seed, the "
                            "same start)", 0)
+
+    def wall_viscosity(self) -> bool:
+        """``wall_artificial_viscosity`` as given, else the wall model's own: on for the
+        mirror ghosts, off for the dummy particles."""
+        if self.wall_artificial_viscosity is not None:
+            return self.wall_artificial_viscosity
+        return self.water_wall == "mirror_ghosts"
 
 
 @dataclass(frozen=True, kw_only=True)

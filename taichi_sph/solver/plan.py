@@ -100,10 +100,10 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                 wall = ["dummy particles, Adami et al. 2012", "free slip"]
             else:
                 wall = ["mirror ghosts", "free slip"]
-                if n.wall_artificial_viscosity:
-                    wall.append("normal artificial viscosity")
                 if n.wall_normal == "geometric" or n.ghost_sampling == "mirror_point":
                     wall.append("geometric normal")
+            if n.wall_viscosity():
+                wall.append("normal artificial viscosity")
             wall.append("holds water in tension off its face"
                         if n.wall_tension == "hold_off_face" else "pushes only")
             if n.wall_gradient == "capped":

@@ -94,7 +94,7 @@ class Simulation:
         # numerics.water_wall: "adami2012" (dummy particles, the default) or "mirror_ghosts"
         # (whose options are the ghost_sampling and wall_* keys)
         self.dummy_walls = cfg.numerics.water_wall == "adami2012"
-        self.wall_viscosity = cfg.numerics.wall_artificial_viscosity and not self.dummy_walls
+        self.wall_viscosity = cfg.numerics.wall_viscosity()
         # mirror points, for the soil's ghosts and for the water's mirror ghosts
         self.ghost_mirrors = cfg.numerics.ghost_sampling == "mirror_point"
         self.mirror_sampling = self.ghost_mirrors and not self.dummy_walls
@@ -750,7 +750,11 @@ class Simulation:
                 p_pair_i = ti.max(p_pair_i, 0.0)
         acc = fluid.pressure_acceleration(p_pair_i, p_pair_g, rho_i, rho_g, mass_g, grad_w)
         if ti.static(self.wall_viscosity):
-            pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, self.h, prm.c0, 0.5 * (rho_i + rho_g),
+            v_pair = v_ig            # mirror ghosts: the tangential parts cancel already
+            if ti.static(self.dummy_walls):   # dummies: the velocity relative to the wall,
+                n_g = self.walls.normal[g]    # its normal part only (the wall stays free-slip)
+                v_pair = v_ig.dot(n_g) * n_g
+            pi_ig = fluid.monaghan_pi(v_pair, x_ig, r2, self.h, prm.c0, 0.5 * (rho_i + rho_g),
                                       prm.alpha, prm.beta)
             acc -= mass_g * pi_ig * grad_w
         return acc

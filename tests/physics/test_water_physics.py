@@ -167,13 +167,15 @@ def test_wall_study_options_run_the_dam_break(tmp_path, options):
 
 
 @pytest.mark.parametrize("options", [
-    [], [MIRROR_GHOSTS], [MIRROR_GHOSTS, "numerics.ghost_sampling=ghost_position",
-                          "numerics.wall_normal=geometric"]],
-    ids=["default", "mirror ghosts", "mirror ghosts at their own position, geometric normal"])
+    [], ["numerics.wall_artificial_viscosity=true"], [MIRROR_GHOSTS],
+    [MIRROR_GHOSTS, "numerics.ghost_sampling=ghost_position", "numerics.wall_normal=geometric"]],
+    ids=["default", "dummy particles with the normal artificial viscosity", "mirror ghosts",
+         "mirror ghosts at their own position, geometric normal"])
 def test_a_free_slip_wall_leaves_a_sliding_slab_alone(tmp_path, options):
     """A free-slip floor must neither brake nor lift a thin sheet sliding over it. Dummy
     particles (the default: no viscous term with the wall, the wall's own velocity in the
-    continuity), and mirror ghosts with the velocity mirrored about the wall's own normal
+    continuity; or the artificial viscosity on the velocity normal to the wall, the jets'),
+    and mirror ghosts with the velocity mirrored about the wall's own normal
     (at mirror points, or at their own position with the geometric normal): the middle of
     a 0.06 m slab at 4 m/s keeps its speed, its depth, its bottom row half a spacing above
     the floor and its hydrostatic pressure for 0.3 s. (The kernel-gradient normal tilts

@@ -88,6 +88,21 @@ def test_dam_break_values_and_defaults():
         cfg.run.end_time = 2.0  # type: ignore[misc]
 
 
+def test_the_walls_artificial_viscosity_defaults_to_the_wall_models_own():
+    """Not given, it is on for the mirror ghosts and off for the dummy particles; given, it
+    holds for either; the jets set it (their spray's impacts on the walls)."""
+    assert load_config(DAM_BREAK).numerics.wall_viscosity() is False
+    mirror = load_config(DAM_BREAK, ['numerics.water_wall="mirror_ghosts"']).numerics
+    assert mirror.wall_artificial_viscosity is None and mirror.wall_viscosity() is True
+    for wall in ("adami2012", "mirror_ghosts"):
+        for given in (True, False):
+            n = load_config(DAM_BREAK, [f'numerics.water_wall="{wall}"',
+                                        f"numerics.wall_artificial_viscosity={str(given).lower()}"]).numerics
+            assert n.wall_viscosity() is given
+    jets = load_config(DAM_BREAK.parent / "jet_oblique.toml").numerics
+    assert jets.water_wall == "adami2012" and jets.wall_viscosity() is True
+
+
 def test_unmodified_copy_of_dam_break_loads():
     # The bad-input tests below start from this dict: it must be valid as it is.
     cfg = config_from_dict(_dam_raw(), source="dam_break.toml")
