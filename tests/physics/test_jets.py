@@ -55,7 +55,7 @@ def test_the_vertical_jet_digs_a_symmetric_pit(vertical):
 def test_the_jets_column_keeps_its_speed_and_width_until_it_strikes(vertical_at_5mm):
     """Half-way from the exit to the bed (5 cm), over the frames after the jet has reached
     the bed, the column moves as free fall from the exit says (10.05 m/s, within 3%;
-    measured 1.4% slower) and is as wide as its flux says, W U / V (within a spacing)."""
+    measured 1.5% slower) and is as wide as its flux says, W U / V (within a spacing)."""
     column = vertical_at_5mm[0]["jet_column"]
     assert column["frames"] >= 5
     assert column["speed_m_s"] == pytest.approx(column["expected_speed_m_s"], rel=0.03)
@@ -80,10 +80,10 @@ def test_the_vertical_jet_sends_an_elastic_stress_wave_to_the_bottom(vertical_at
 
 def test_the_oblique_jet_digs_further_where_it_flows(tmp_path, vertical):
     """From 0.1 s on, the oblique jet's pit reaches further from the axis on the side the
-    jet flows to: its half-width asymmetry (R - L)/(R + L) averages above 0.1 (measured 0.23
-    here, 0.38-0.47 at Δx = 5 mm), where the vertical jet's stays within 0.1 of 0. Its
+    jet flows to: its half-width asymmetry (R - L)/(R + L) averages above 0.1 (measured 0.22
+    here, 0.41-0.57 from 0.2 s at Δx = 5 mm), where the vertical jet's stays within 0.1 of 0. Its
     depths to either side differ little at this spacing, the jet two particles wide; at the
-    paper's 2.5 mm the flow side is the deeper too (depth asymmetry up to +0.32 by 0.5 s,
+    paper's 2.5 mm the flow side is the deeper too (depth asymmetry +0.32 at 0.5 s,
     benchmarks/RESULTS_jets.md)."""
     _, pit = _run("configs/jet_oblique.toml", tmp_path)
     late = pit["time_s"] >= 0.1
