@@ -157,9 +157,9 @@ class NumericsConfig:
     wall_artificial_viscosity: bool | None = doc(
         "apply the water's artificial viscosity (E3–E6) against the wall too, to the velocity "
         "normal to it only (the wall stays free-slip): it damps impacts on walls. Not given: "
-        "true with the mirror ghosts, false with the dummy particles, where it moves the dam "
-        "break's 60 mm point off De Courcy et al. 2024 (RMSE 0.074 to 0.097 at H/Δx = 40); the "
-        "jets set it, to stop spray at the walls' corners. See benchmarks/WALL_STUDY.md", None)
+        "true with the mirror ghosts, false with the dummy particles, whose dam-break wall "
+        "points it moves off De Courcy et al. 2024; the jets set it, to stop spray at the "
+        "walls' corners. See benchmarks/WALL_STUDY.md", None)
     wall_continuity: WallContinuity = doc(
         "continuity (E2) of water with ghosts within its kernel: standard (the sum as "
         "written) or renormalised (the velocity divergence taken as tr(G B⁻¹) with Marrone "
