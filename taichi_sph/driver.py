@@ -55,6 +55,19 @@ class _Every:
             return True
         return False
 
+    def bound(self) -> float:
+        """The smallest time at which ``due`` fires next: a step may start while the time
+        is below it (the simulation steps on the device up to it, without asking)."""
+        after = math.nextafter(self.fired_at, math.inf)      # never twice at one time
+        if self.interval <= 0:
+            return after
+        t = self.next_time - 1e-12          # the smallest t with t + 1e-12 >= next_time
+        while t + 1e-12 >= self.next_time:
+            t = math.nextafter(t, -math.inf)
+        while not t + 1e-12 >= self.next_time:
+            t = math.nextafter(t, math.inf)
+        return max(t, after)
+
 
 class Terminated(KeyboardInterrupt):
     """The run was sent SIGTERM or SIGHUP (a batch scheduler's stop, a closed terminal):
@@ -174,23 +187,21 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
     compile_s = run_s = 0.0
     run_start = steps_timed = 0
     # particle-steps of the timed loop: with inflows or outflow the counts change, so each
-    # step adds its own (the water's and the soil's live particles)
+    # step adds its own (the water's and the soil's live particles, summed on the device)
     varying = plan.has_inflow or plan.has_outflow
-    particle_steps = 0
     sim = live = bar = series = probes = None
-    probe_times: list[float] = []
+    first_step_particles = 0.0          # the compile step's share of sim.particle_steps
     drawn_before = 0.0
 
     def drawing_s():                    # time spent drawing the video so far
         return live.seconds if live is not None else 0.0
 
     def flush_probes():
-        probes.write_rows([t, *values] for t, values in zip(probe_times, sim.read_probes()))
-        probe_times.clear()
+        times, values = sim.read_probes()
+        probes.write_rows([t, *row] for t, row in zip(times.tolist(), values))
 
-    def live_particles() -> int:
-        return ((sim.water.n if sim.water is not None else 0)
-                + (sim.soil.particles.n if sim.soil is not None else 0))
+    def timed_particle_steps() -> float:
+        return sim.particle_steps - first_step_particles
 
     def make_summary() -> dict:
         summary = {
@@ -201,10 +212,13 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
             # no rate (it is the renderer's cost, not the solver's).
             "wall_time_s": {"compile_and_first_step": compile_s, "run": run_s,
                             "video": drawing_s(), "total": compile_s + run_s + drawing_s()},
-            "particle_steps_per_s": ((particle_steps if varying else n_particles * steps_timed)
+            "particle_steps_per_s": ((timed_particle_steps() if varying
+                                      else n_particles * steps_timed)
                                      / run_s if run_s > 0 else None),
             "mean_dt_s": sim.time / sim.steps if sim is not None and sim.steps else None,
             "frames": folder.frame_count, "backend": run_info["backend"],
+            # the passes the step kernel holds, as compiled (solver/simulation.py)
+            "compiled_passes": list(sim.compiled_passes) if sim is not None else [],
             "taichi_version": backend["taichi_version"],
             "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
         }
@@ -222,33 +236,36 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
         folder.write_json("run.json", run_info)
         if scene.wall_x.shape[0]:
             folder.write_walls(scene.wall_x)
-        sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"])
+        sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"],
+                         probes_every_step=cfg.run.probe_interval <= 0)
         probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes]) \
             if plan.has_probes else None
         # with inflows or outflow the counts change: injected (water), removed (per phase)
-        counters = []
-        if plan.has_water and (plan.has_inflow or plan.has_outflow):
-            counters += [("injected", lambda: sim.injected[None]),
-                         ("removed_water", lambda: sim.removed[None])]
-        if plan.has_soil and plan.has_outflow:
-            counters.append(("removed_soil", lambda: sim.soil.removed[None]))
+        counters = list(sim.counters())
         series = folder.csv("series.csv", ["time_s", "kinetic_J", "potential_J", "internal_J",
                                            "total_J", "front_x_m", "max_speed_m_s",
-                                           *[f"n_{p}" for p in phases],
-                                           *[name for name, _ in counters]])
+                                           *[f"n_{p}" for p in phases], *counters])
         frame_clock = _Every(cfg.run.output_interval) if cfg.run.output_interval > 0 else None
         series_clock, probe_clock = _Every(cfg.run.series_interval), _Every(cfg.run.probe_interval)
+        # the clocks the host keeps: probes at every step are sampled inside the step
+        clocks = [c for c in (frame_clock, series_clock) if c is not None]
+        if probes is not None and not sim.probes_every_step:
+            clocks.append(probe_clock)
         bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
         if video:
             from .render import LiveVideo
             live = LiveVideo(cfg, folder.path, scene.wall_x, log=bar.message)
             video_clock = _Every(live.interval)
+        if video:
+            clocks.append(video_clock)
         runaway = _Runaway(cfg, sim)
 
         def record(final: bool = False):
             t = sim.time
-            if probes is not None and probe_clock.due(t):
-                probe_times.append(t)
+            if probes is not None and sim.probes_full():
+                flush_probes()
+            host_probe = not sim.probes_every_step or sim.steps == 0
+            if probes is not None and host_probe and probe_clock.due(t):
                 if sim.sample_probes():
                     flush_probes()
             want_series = series_clock.due(t, force=final)
@@ -267,26 +284,31 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
                                                              cfg.numerics.dx),
                                   diagnostics.max_speed(arrays["v"]),
                                   *[states[p]["x"].shape[0] for p in phases],
-                                  *[int(read()) for _, read in counters]])
+                                  *sim.counters().values()])
                 if want_frame:
                     folder.write_frame(t, phase, arrays)
 
         record()
         sim.step()                      # the first step compiles every kernel of the plan
         compile_s = time.perf_counter() - wall_start - drawing_s()
+        first_step_particles = sim.particle_steps
         run_start = time.perf_counter()
         drawn_before = drawing_s()
         record()
-        while sim.time < cfg.run.end_time - 1e-12:
-            if cfg.run.max_steps and sim.steps >= cfg.run.max_steps:
+        end = cfg.run.end_time - 1e-12
+        max_steps = cfg.run.max_steps or None
+        while sim.time < end:
+            if max_steps and sim.steps >= max_steps:
                 status = "stopped at run.max_steps"
                 break
-            sim.step()
-            steps_timed += 1
-            particle_steps += live_particles() if varying else n_particles
+            # on the device until the next output is due (or the end, or the step cap), one
+            # step at least
+            until = min([end] + [c.bound() for c in clocks])
+            sim.advance(max(until, math.nextafter(sim.time, math.inf)), max_steps)
+            steps_timed = sim.steps - 1
             record()
             bar.update(sim.time, sim.steps, time.perf_counter() - run_start,
-                       particle_steps if varying else None)
+                       timed_particle_steps() if varying else None)
         run_s = time.perf_counter() - run_start - (drawing_s() - drawn_before)
         record(final=True)
     except (InstabilityError, KeyboardInterrupt, RunFolderError) as err:

@@ -68,29 +68,30 @@ class CellList:
         return c
 
     @ti.func
-    def build(self, x: ti.template(), n, kind: ti.template()):
+    def build(self, x: ti.template(), n, kind: ti.template(), go=1):
         """Counting sort by cell (inside the caller's kernel): fills ``start``, and each
-        particle's cell and rank, from which ``slot(i)`` gives where it moves to. Counting and the scan run serially:
+        particle's cell and rank, from which ``slot(i)`` gives where it moves to; nothing
+        where ``go`` is 0 (the list stays as it was). Counting and the scan run serially:
         they are cheap, and a parallel loop costs a thread-pool round trip (~0.1 ms on
         our 2-core machine) that would exceed their work. ``kind`` (read with_dead only:
         < 0 removed) is any per-particle field otherwise."""
         ti.loop_config(serialize=True)
-        for c in range(self.buckets):
+        for c in range(self.buckets * go):
             self.count[c] = 0
         if ti.static(self.deterministic):
             ti.loop_config(serialize=True)
-            for i in range(n):
+            for i in range(n * go):
                 c = self.bucket(x[i], kind[i])
                 self.cell[i] = c
                 self.rank[i] = self.count[c]
                 self.count[c] += 1
         else:
-            for i in range(n):
+            for i in range(n * go):
                 c = self.bucket(x[i], kind[i])
                 self.cell[i] = c
                 self.rank[i] = ti.atomic_add(self.count[c], 1)
         ti.loop_config(serialize=True)
-        for c in range(self.buckets + 1):
+        for c in range((self.buckets + 1) * go):
             if c == 0:
                 self.start[0] = 0
             else:

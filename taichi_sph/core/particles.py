@@ -28,7 +28,7 @@ class ParticleSet:
                  count: int | None = None):
         self.name = name
         self.capacity = max(int(capacity), 1)
-        self.n = int(capacity if count is None else count)
+        self._n = int(capacity if count is None else count)   # a fixed set's count
         self.dynamic = count is not None
         self.cells = CellList(grid, self.capacity, deterministic, with_dead=self.dynamic)
         self._state: list[tuple] = []
@@ -63,35 +63,50 @@ class ParticleSet:
             f.from_numpy(buf.astype(_numpy_dtype(f)))
         self.id.from_numpy(np.arange(self.capacity, dtype=np.int32))
         if self.dynamic:
-            self.total[None] = self.n
-            self.next_id[None] = self.n
+            self.total[None] = self._n
+            self.next_id[None] = self._n
+
+    @property
+    def n(self) -> int:
+        """Particles in use: a fixed set's count, a dynamic set's live count since its last
+        sort (read from the device)."""
+        return int(self.total[None]) if self.dynamic else self._n
+
+    @ti.func
+    def count(self):
+        """``n`` inside a kernel: a constant for a fixed set, read from the device for a
+        dynamic one (its live particles until the next sort; the slots an inflow adds
+        during a step are past it)."""
+        if ti.static(self.dynamic):
+            return self.total[None]
+        else:
+            return ti.static(self._n)
 
     def sort(self) -> None:
         """Rebuild the cell list and move every state field to its cell-ordered slot (a
         dynamic set: every slot in use, the removed ones last, then ``n`` = the live)."""
-        if self.dynamic:
-            total = int(self.total[None])
-            if total > 0:
-                self._sort(total)
-            self.n = int(self.cells.start[self.cells.grid.num_cells]) if total > 0 else 0
-            self.total[None] = self.n
-        elif self.n > 0:
-            self._sort(self.n)
-
-    def bound_sort(self):
-        """``sort`` as a call bound once, for a loop that sorts at every step: a fixed set's
-        kernel with its count (its count never changes), a dynamic set's ``sort``."""
-        if self.dynamic:
-            return self.sort
-        kernel, n = self._sort, self.n
-        return (lambda: kernel(n)) if n > 0 else (lambda: None)
+        self._sort_kernel()
 
     @ti.kernel
-    def _sort(self, n: ti.i32):
+    def _sort_kernel(self):
+        self.sort_by_cell(1)
+
+    @ti.func
+    def sort_by_cell(self, go):
+        """``sort`` inside the caller's kernel, its loops at the kernel's top level (so
+        parallel), none of them run where ``go`` is 0: counting sort by cell
+        (CellList.build), each state field moved to its slot; a dynamic set's removed
+        particles go last and its count becomes the live ones."""
         if ti.static(self.dynamic):
-            self.cells.build(self.x, n, self.kind)
+            self._sort_slots(self.total[None] * go, self.kind, go)
+            if go != 0:
+                self.total[None] = self.cells.start[self.cells.grid.num_cells]
         else:
-            self.cells.build(self.x, n, self.id)
+            self._sort_slots(ti.static(self._n) * go, self.id, go)
+
+    @ti.func
+    def _sort_slots(self, n, kind: ti.template(), go):
+        self.cells.build(self.x, n, kind, go)
         for i in range(n):
             d = self.cells.slot(i)
             for k in ti.static(range(len(self._state))):

@@ -130,13 +130,11 @@ class Sandbox:
         from ..solver.simulation import InstabilityError
         if self.failure is not None:
             return
-        target = self.sim.time + seconds
         try:
-            taken = 0
-            while taken < steps or (seconds > 0 and self.sim.time < target
-                                    and self.sim.time < self.cfg.run.end_time):
-                self.sim.step()
-                taken += 1
+            if steps:
+                self.sim.advance(max_steps=self.sim.steps + steps)
+            if seconds > 0 and self.sim.time < self.cfg.run.end_time:
+                self.sim.advance(min(self.sim.time + seconds, self.cfg.run.end_time))
         except InstabilityError as err:
             self.failure = str(err)
             self.paused = True

@@ -4,7 +4,7 @@ machine cannot give it (``check`` and ``run`` both call ``check`` first).
 
 The memory estimate is a baseline (the Python and Taichi runtimes) plus a cost per slot of
 each kind of particle and per cell of the neighbour grid. The per-slot costs are the
-Taichi fields the solver allocates (``solver/simulation.py``, ``solver/soil.py``:
+Taichi fields the solver allocates (``solver/water.py``, ``solver/soil.py``, ``solver/walls.py``:
 state fields twice, for the sort) at the run's precision, plus what the host holds of each
 particle besides (the scene's float64 arrays, a frame's copy, its npz and VTK buffers).
 ``benchmarks/memory.py`` measures the peak resident memory of shipped cases against it

@@ -3,13 +3,14 @@
 One step (leap-frog, E32, as the water's: ρ, v and σ live at half steps, x at whole
 steps, and the passes see ρ, v and σ predicted at the whole step):
 
-1. ``walls_from_soil``  ghost stress and velocity from the soil around them (E30–E31):
-                        Shepard-interpolated stress with the geostatic increment, no slip;
-2. ``soil_rates``       dρ/dt, dv/dt and dσ/dt in one fused neighbour loop (E2, E3–E6,
-                        E14–E22, E24–E27);
-3. ``soil_leapfrog``    dt (E33 with the P-wave speed, and the force limit), kick, drift,
-                        the return mapping at the half step, plastic strain, checks;
-4. ``soil_sort``        re-sort the soil by cell for the next step.
+1. ``ghosts_from_soil``  ghost stress and velocity from the soil around them (E30–E31):
+                         Shepard-interpolated stress with the geostatic increment, no slip;
+2. ``rates``             dρ/dt, dv/dt and dσ/dt in one fused neighbour loop (E2, E3–E6,
+                         E14–E22, E24–E27);
+3. ``leapfrog``          dt (E33 with the P-wave speed, and the force limit), kick, drift,
+                         the return mapping at the half step, plastic strain, checks;
+then the soil is re-sorted by cell for the next step (``Simulation``), each a loop at the
+step kernel's top level.
 
 A scene without soil builds none of this (``Simulation`` creates a ``SoilPhase`` only when
 the plan has soil), so nothing here compiles for water-only scenes.
@@ -23,6 +24,7 @@ from ..core.particles import ParticleSet
 from ..physics import boundary, fluid
 from ..physics import soil as model
 from ..scene import derived
+from .checks import OUTSIDE_DOMAIN
 
 # With stress_diffusion_region = "interior", a particle takes the stress diffusion only where
 # its kernel is whole: no ghost within 2h and Σ_j W_ij V_j (itself included) at least this,
@@ -33,12 +35,19 @@ FULL_SUPPORT = 0.95
 
 @ti.data_oriented
 class SoilPhase:
-    """The soil particles of ``sim`` (a Simulation), with its grid, walls and checks."""
+    """The soil particles of a scene, with its walls' share and its checks."""
 
-    def __init__(self, sim, scene, plan, real, deterministic: bool):
+    def __init__(self, scene, plan, nbr, run_params, clock, checks, walls, real,
+                 deterministic: bool):
         cfg, k = scene.cfg, plan.soil
-        self.sim, self.real = sim, real
-        self.has_walls = plan.has_walls
+        self.nbr, self.run_params, self.clock, self.checks, self.real = (nbr, run_params, clock,
+                                                                         checks, real)
+        self.walls = walls                   # GhostWalls, or None
+        self.water = None                    # the WaterPhase of a coupled scene (Simulation)
+        self.interface = None                # its InterfaceSums (solver/coupling.py)
+        self.h, self.dx = scene.h, cfg.numerics.dx
+        self.has_walls, self.has_water = plan.has_walls, plan.has_water
+        self.coupled, self.lifted_walls = plan.coupled, plan.lifted_walls
         self.diffusion = plan.stress_diffusion == "feng2021"
         # numerics.stress_diffusion_region = "interior": the term only where the kernel is
         # whole (no ghost within 2h, Shepard sum at least FULL_SUPPORT)
@@ -69,7 +78,7 @@ class SoilPhase:
 
         # domain.outflow: soil thrown out of the domain is removed too (a jet's spray)
         self.outflow = plan.has_outflow
-        self.particles = ParticleSet("soil", scene.soil.count, sim.grid, deterministic,
+        self.particles = ParticleSet("soil", scene.soil.count, nbr.grid, deterministic,
                                      count=scene.soil.count if self.outflow else None)
         if self.outflow:
             self.removed = ti.field(ti.i32, shape=())
@@ -92,11 +101,18 @@ class SoilPhase:
         sp.add("plastic_rate", real)                   # λ̇/sqrt(3) of E20
 
         if plan.has_walls:
-            walls = sim.walls
-            walls.add("soil_sigma", real, (2, 2))
-            walls.add("soil_sigma_zz", real)
-            walls.add("soil_v", real, (2,))
-            walls.add("volume", real, state=True)
+            g = walls.particles
+            g.add("soil_sigma", real, (2, 2))
+            g.add("soil_sigma_zz", real)
+            g.add("soil_v", real, (2,))
+            g.add("volume", real, state=True)
+        vec, mat = ti.types.vector(2, real), ti.types.matrix(2, 2, real)
+        # what a pair body reads of particle i, and what it sums
+        self.Me = ti.types.struct(x=vec, v=vec, rho=real, sigma=mat, sigma_zz=real)
+        self.Rates = ti.types.struct(acc=vec, drho=real, grad_v=mat, diffusion=mat,
+                                     diffusion_zz=real, density_diffusion=real, shepard=real,
+                                     whole_kernel=ti.i32)
+        self.GhostSums = ti.types.struct(weight=real, sigma=mat, sigma_zz=real, velocity=vec)
 
     def set_params(self, **values) -> None:
         """Set the soil's run-time constants (G, K, α_φ, k_c, ψ, K0, speeds, α_Π, β_Π, ζ)."""
@@ -126,21 +142,9 @@ class SoilPhase:
             self.removed[None] = 0
         self.particles.sort()
 
-    def rate_launches(self, count) -> list[tuple]:
-        """The soil's passes of one step up to its rates, as (kernel, particle count) for
-        Simulation._bind_step: the ghosts, then soil_rates. ``count`` gives a set's count
-        (a number, or for a dynamic set a call that reads it at each step)."""
-        launches = [(self.walls_from_soil, self.sim.walls.n)] if self.has_walls else []
-        return launches + [(self.soil_rates, count(self.particles))]
-
-    def move_launches(self, count) -> list[tuple]:
-        """The soil's kick and drift (after the water's, which chose dt, in a coupled
-        scene), as rate_launches gives its passes."""
-        return [(self.soil_leapfrog, count(self.particles))]
-
-    # ----------------------------------------------------------- kernels
-    @ti.kernel
-    def walls_from_soil(self, n_walls: ti.i32):
+    # ----------------------------------------------------------- the walls (E30–E31)
+    @ti.func
+    def ghosts_from_soil(self, go):
         """E30–E31 for the soil: each ghost's stress is the Shepard average of the soil
         around its sampling point (its mirror point across the wall with ``ghost_sampling
         = "mirror_point"``, else itself), each neighbour's stress carried down to the ghost
@@ -148,177 +152,180 @@ class SoilPhase:
         2012 carry water pressure), σ_g = Σ [σ_j + Δσ_geo] W_sj V_j / Σ W_sj V_j; its
         velocity is no-slip for a wall at rest, v_g = -ṽ (the interpolated soil velocity
         reversed, so that the velocity across the face averages to zero), plus what a
-        moving gate that advances on the soil pushes (Simulation.advancing_wall_velocity)."""
-        sim = self.sim
-        prm = self.params[None]
-        gravity = sim.params[None].gravity
-        for g in range(n_walls):
-            xg = sim.walls.x[g]
+        moving gate that advances on the soil pushes (GhostWalls.advancing_velocity)."""
+        walls = self.walls.particles
+        for g in range(walls.count() * go):
+            xg = walls.x[g]
             xs = xg
             if ti.static(self.mirror_sampling):
-                xs = sim.walls.x_mirror[g]
-            cx, cy = sim.grid.cell_coords(xs)
-            weight_sum = 0.0
-            sigma_sum = ti.Matrix.zero(self.real, 2, 2)
-            sigma_zz_sum = 0.0
-            velocity_sum = ti.Vector.zero(self.real, 2)
-            for dy in range(-sim.grid.reach, sim.grid.reach + 1):
-                begin, end = self.particles.cells.row_range(cx, cy, dy)
-                for j in range(begin, end):
-                    r2 = (xs - self.particles.x[j]).norm_sqr()
-                    if r2 < sim.support2:
-                        rho_j = self.particles.rho[j]
-                        wt = boundary.shepard_weight(sim.w(ti.sqrt(r2), sim.h),
-                                                     self.particles.mass[j] / rho_j)
-                        extra, extra_zz = model.geostatic_ghost_increment(
-                            xg - self.particles.x[j], gravity, rho_j, prm.k0)
-                        weight_sum += wt
-                        sigma_sum += (self.particles.sigma[j] + extra) * wt
-                        sigma_zz_sum += (self.particles.sigma_zz[j] + extra_zz) * wt
-                        velocity_sum += self.particles.v[j] * wt
+                xs = walls.x_mirror[g]
+            sums = self.GhostSums(weight=0.0, sigma=ti.Matrix.zero(self.real, 2, 2),
+                                  sigma_zz=0.0, velocity=ti.Vector.zero(self.real, 2))
+            me = self._at(xg)
+            self.nbr.for_each_in_support(xs, self.particles, self._ghost_sample, me, sums)
             sigma = ti.Matrix.zero(self.real, 2, 2)
             sigma_zz = 0.0
             v = ti.Vector.zero(self.real, 2)
-            if weight_sum > 0.0:
-                sigma = sigma_sum / weight_sum
-                sigma_zz = sigma_zz_sum / weight_sum
-                v = -velocity_sum / weight_sum
-                if ti.static(sim.lifted_walls):         # a gate that advances pushes
-                    v += 2.0 * sim.advancing_wall_velocity(g)
-            sim.walls.soil_sigma[g] = sigma
-            sim.walls.soil_sigma_zz[g] = sigma_zz
-            sim.walls.soil_v[g] = v
+            if sums.weight > 0.0:
+                sigma = sums.sigma / sums.weight
+                sigma_zz = sums.sigma_zz / sums.weight
+                v = -sums.velocity / sums.weight
+                if ti.static(self.lifted_walls):         # a gate that advances pushes
+                    v += 2.0 * self.walls.advancing_velocity(g)
+            walls.soil_sigma[g] = sigma
+            walls.soil_sigma_zz[g] = sigma_zz
+            walls.soil_v[g] = v
 
-    @ti.kernel
-    def soil_rates(self, n: ti.i32):
+    @ti.func
+    def _at(self, x):
+        """A Me at x with nothing else (for the ghosts' sums)."""
+        return self.Me(x=x, v=ti.Vector.zero(self.real, 2), rho=0.0,
+                       sigma=ti.Matrix.zero(self.real, 2, 2), sigma_zz=0.0)
+
+    @ti.func
+    def _ghost_sample(self, me: ti.template(), j, x_sj, r2, sums: ti.template()):
+        """Soil particle j's share of the Shepard sums of a ghost at me.x (E30–E31)."""
+        prm = self.params[None]
+        sp = self.particles
+        rho_j = sp.rho[j]
+        wt = boundary.shepard_weight(self.nbr.kernel(ti.sqrt(r2)), sp.mass[j] / rho_j)
+        extra, extra_zz = model.geostatic_ghost_increment(me.x - sp.x[j],
+                                                          self.run_params[None].gravity,
+                                                          rho_j, prm.k0)
+        sums.weight += wt
+        sums.sigma += (sp.sigma[j] + extra) * wt
+        sums.sigma_zz += (sp.sigma_zz[j] + extra_zz) * wt
+        sums.velocity += sp.v[j] * wt
+
+    # ----------------------------------------------------------- the rates
+    @ti.func
+    def rates(self, go):
         """dρ/dt, dv/dt and dσ/dt of each soil particle in one loop over its neighbours:
         continuity and momentum (E2) with the full stress, Monaghan's artificial viscosity
         (E3–E6) with the soil's sound speed c_s0 and its own α_Π, β_Π, the SPH velocity
         gradient that gives the strain rate and spin (E21–E22), and, among soil particles
         only, the stress diffusion (E24–E26: 2 ζ h c_s0 Σ_j Γ_ij [(x_j - x_i)·∇_i W_ij /
         (r² + 0.01 h²)] V_j, Γ_ij the stress difference less the geostatic one; with
-        ``stress_diffusion_region = "interior"`` only where the kernel is whole). The ghosts
-        (no slip, with their interpolated stress) enter the continuity, momentum,
-        viscosity and velocity gradient, and push soil that has come closer to the face
-        than its standoff (``soil_wall_repulsion``, Monaghan 1994). Then the Drucker–Prager
-        stress rate with the Jaumann terms (E14–E20, physics.soil.stress_rate) plus the
-        diffusion."""
-        sim = self.sim
-        if ti.static(not sim.has_water):         # else water_rates has reset them
-            sim.max_speed2[None] = 0.0
-            sim.max_accel2[None] = 0.0
-        for i in range(n):
+        ``stress_diffusion_region = "interior"`` only where the kernel is whole)
+        (``_soil_pair``). The ghosts (no slip, with their interpolated stress) enter the
+        continuity, momentum, viscosity and velocity gradient, and push soil that has come
+        closer to the face than its standoff (``soil_wall_repulsion``, Monaghan 1994)
+        (``_ghost_pair``). Then the Drucker–Prager stress rate with the Jaumann terms
+        (E14–E20, physics.soil.stress_rate) plus the diffusion."""
+        sp = self.particles
+        for i in range(sp.count() * go):
             prm = self.params[None]
-            gravity = sim.params[None].gravity
-            sp = self.particles
-            xi, vi, rho_i = sp.x[i], sp.v[i], sp.rho[i]
-            sigma_i, sigma_zz_i = sp.sigma[i], sp.sigma_zz[i]
-            cx, cy = sim.grid.cell_coords(xi)
-            acc = gravity
-            drho = 0.0
-            grad_v = ti.Matrix.zero(self.real, 2, 2)
-            diffusion = ti.Matrix.zero(self.real, 2, 2)
-            diffusion_zz = 0.0
-            density_diffusion = 0.0
-            shepard = sim.w(0.0, sim.h) * sp.mass[i] / rho_i    # Σ_j W_ij V_j, i included
-            whole_kernel = True
-            for dy in range(-sim.grid.reach, sim.grid.reach + 1):
-                begin, end = sp.cells.row_range(cx, cy, dy)
-                for j in range(begin, end):
-                    x_ij = xi - sp.x[j]
-                    r2 = x_ij.norm_sqr()
-                    if sim.min_r2 < r2 < sim.support2:        # j = i has r2 = 0
-                        grad_w = sim._grad_w(x_ij, ti.sqrt(r2))
-                        rho_j, mass_j = sp.rho[j], sp.mass[j]
-                        volume_j = mass_j / rho_j
-                        v_ij = vi - sp.v[j]
-                        drho += fluid.continuity_term(rho_i, volume_j, v_ij, grad_w)
-                        acc += model.stress_acceleration(sigma_i, sp.sigma[j], rho_i, rho_j,
-                                                         mass_j, grad_w)
-                        pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, sim.h, prm.sound_speed,
-                                                  0.5 * (rho_i + rho_j), prm.alpha, prm.beta)
-                        acc -= mass_j * pi_ij * grad_w
-                        grad_v += fluid.velocity_gradient_term(volume_j, -v_ij, grad_w)
-                        if ti.static(self.density_delta > 0.0):
-                            density_diffusion += fluid.delta_sph_term(
-                                rho_i, rho_j, 0.0, x_ij, r2, sim.h, volume_j, grad_w)
-                        if ti.static(self.diffusion and self.interior_only):
-                            shepard += sim.w(ti.sqrt(r2), sim.h) * volume_j
-                        if ti.static(self.diffusion):
-                            geo, geo_zz = model.geostatic_difference(x_ij, gravity, prm.rho0,
-                                                                     prm.k0)
-                            weight = model.stress_diffusion_weight(x_ij, r2, sim.h, volume_j,
-                                                                   grad_w)
-                            diffusion += (sp.sigma[j] - sigma_i - geo) * weight
-                            diffusion_zz += (sp.sigma_zz[j] - sigma_zz_i - geo_zz) * weight
+            rho_i = sp.rho[i]
+            me = self.Me(x=sp.x[i], v=sp.v[i], rho=rho_i, sigma=sp.sigma[i],
+                         sigma_zz=sp.sigma_zz[i])
+            sums = self.Rates(acc=self.run_params[None].gravity, drho=0.0,
+                              grad_v=ti.Matrix.zero(self.real, 2, 2),
+                              diffusion=ti.Matrix.zero(self.real, 2, 2), diffusion_zz=0.0,
+                              density_diffusion=0.0,
+                              # Σ_j W_ij V_j, i included
+                              shepard=self.nbr.kernel(0.0) * sp.mass[i] / rho_i,
+                              whole_kernel=1)
+            self.nbr.for_each_neighbour(me.x, sp, self._soil_pair, me, sums)
             if ti.static(self.has_walls):
-                for dy in range(-sim.grid.reach, sim.grid.reach + 1):
-                    begin, end = sim.walls.cells.row_range(cx, cy, dy)
-                    for g in range(begin, end):
-                        x_ig = xi - sim.walls.x[g]
-                        r2 = x_ig.norm_sqr()
-                        if sim.min_r2 < r2 < sim.support2:
-                            grad_w = sim._grad_w(x_ig, ti.sqrt(r2))
-                            volume_g = sim.walls.volume[g]
-                            mass_g = prm.rho0 * volume_g
-                            v_ig = vi - sim.walls.soil_v[g]
-                            drho += fluid.continuity_term(rho_i, volume_g, v_ig, grad_w)
-                            acc += model.stress_acceleration(sigma_i, sim.walls.soil_sigma[g],
-                                                             rho_i, prm.rho0, mass_g, grad_w)
-                            pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, sim.h, prm.sound_speed,
-                                                      0.5 * (rho_i + prm.rho0), prm.alpha,
-                                                      prm.beta)
-                            acc -= mass_g * pi_ig * grad_w
-                            grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
-                            whole_kernel = False
-                            if ti.static(self.repulsion > 0.0):
-                                acc += boundary.repulsive_wall_acceleration(
-                                    x_ig, r2, self.repulsion_r0,
-                                    self.repulsion * prm.sound_speed * prm.sound_speed)
-            if ti.static(sim.coupled):
-                drho_water, acc_water = sim._interface_sums(sim.water, xi, vi, rho_i,
-                                                            sigma_i, cx, cy)
+                self.nbr.for_each_neighbour(me.x, self.walls.particles, self._ghost_pair, me,
+                                            sums)
+            drho, acc = sums.drho, sums.acc
+            if ti.static(self.coupled):
+                drho_water, acc_water = self.interface.sums(self.water.particles, me.x, me.v,
+                                                            me.rho, me.sigma)
                 drho += drho_water
                 acc += acc_water
             if ti.static(self.density_delta > 0.0):
-                drho += self.density_delta * sim.h * prm.sound_speed * density_diffusion
-            strain_rate, spin = model.strain_rate_and_spin(grad_v)
+                drho += self.density_delta * self.h * prm.sound_speed * sums.density_diffusion
+            strain_rate, spin = model.strain_rate_and_spin(sums.grad_v)
             rate, rate_zz, lam = model.stress_rate(
-                sigma_i, sigma_zz_i, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,
+                me.sigma, me.sigma_zz, strain_rate, spin, prm.shear_modulus, prm.bulk_modulus,
                 prm.alpha_phi, prm.k_c, prm.sin_psi)
             if ti.static(self.diffusion):
                 apply = True
                 if ti.static(self.interior_only):
-                    apply = whole_kernel and shepard >= FULL_SUPPORT
+                    apply = sums.whole_kernel != 0 and sums.shepard >= FULL_SUPPORT
                 if apply:
-                    scale = 2.0 * prm.zeta * sim.h * prm.sound_speed
-                    rate += scale * diffusion
-                    rate_zz += scale * diffusion_zz
+                    scale = 2.0 * prm.zeta * self.h * prm.sound_speed
+                    rate += scale * sums.diffusion
+                    rate_zz += scale * sums.diffusion_zz
             sp.dv[i] = acc
             sp.drho[i] = drho
             sp.dsigma[i] = rate
             sp.dsigma_zz[i] = rate_zz
             sp.plastic_rate[i] = model.plastic_shear_rate(lam)
-            ti.atomic_max(sim.max_speed2[None], vi.norm_sqr())     # for the next dt (E33)
-            ti.atomic_max(sim.max_accel2[None], acc.norm_sqr())
+            ti.atomic_max(self.clock.max_speed2[None], me.v.norm_sqr())  # the next dt (E33)
+            ti.atomic_max(self.clock.max_accel2[None], acc.norm_sqr())
 
-    @ti.kernel
-    def soil_leapfrog(self, n: ti.i32):
+    @ti.func
+    def _soil_pair(self, me: ti.template(), j, x_ij, r2, sums: ti.template()):
+        """Soil particle j's share of i's rates: E2 with the full stress, E3–E6, E21's
+        velocity gradient, E12 among the soil if on, E24–E26's stress diffusion."""
+        prm = self.params[None]
+        gravity = self.run_params[None].gravity
+        sp = self.particles
+        grad_w = self.nbr.grad_w(x_ij, ti.sqrt(r2))
+        rho_j, mass_j = sp.rho[j], sp.mass[j]
+        volume_j = mass_j / rho_j
+        v_ij = me.v - sp.v[j]
+        sums.drho += fluid.continuity_term(me.rho, volume_j, v_ij, grad_w)
+        sums.acc += model.stress_acceleration(me.sigma, sp.sigma[j], me.rho, rho_j, mass_j,
+                                              grad_w)
+        pi_ij = fluid.monaghan_pi(v_ij, x_ij, r2, self.h, prm.sound_speed,
+                                  0.5 * (me.rho + rho_j), prm.alpha, prm.beta)
+        sums.acc -= mass_j * pi_ij * grad_w
+        sums.grad_v += fluid.velocity_gradient_term(volume_j, -v_ij, grad_w)
+        if ti.static(self.density_delta > 0.0):
+            sums.density_diffusion += fluid.delta_sph_term(me.rho, rho_j, 0.0, x_ij, r2, self.h,
+                                                           volume_j, grad_w)
+        if ti.static(self.diffusion and self.interior_only):
+            sums.shepard += self.nbr.kernel(ti.sqrt(r2)) * volume_j
+        if ti.static(self.diffusion):
+            geo, geo_zz = model.geostatic_difference(x_ij, gravity, prm.rho0, prm.k0)
+            weight = model.stress_diffusion_weight(x_ij, r2, self.h, volume_j, grad_w)
+            sums.diffusion += (sp.sigma[j] - me.sigma - geo) * weight
+            sums.diffusion_zz += (sp.sigma_zz[j] - me.sigma_zz - geo_zz) * weight
+
+    @ti.func
+    def _ghost_pair(self, me: ti.template(), g, x_ig, r2, sums: ti.template()):
+        """Ghost g's share of i's rates, with its interpolated stress and no-slip velocity,
+        and the wall's repulsion if on (Monaghan 1994)."""
+        prm = self.params[None]
+        walls = self.walls.particles
+        grad_w = self.nbr.grad_w(x_ig, ti.sqrt(r2))
+        volume_g = walls.volume[g]
+        mass_g = prm.rho0 * volume_g
+        v_ig = me.v - walls.soil_v[g]
+        sums.drho += fluid.continuity_term(me.rho, volume_g, v_ig, grad_w)
+        sums.acc += model.stress_acceleration(me.sigma, walls.soil_sigma[g], me.rho, prm.rho0,
+                                              mass_g, grad_w)
+        pi_ig = fluid.monaghan_pi(v_ig, x_ig, r2, self.h, prm.sound_speed,
+                                  0.5 * (me.rho + prm.rho0), prm.alpha, prm.beta)
+        sums.acc -= mass_g * pi_ig * grad_w
+        sums.grad_v += fluid.velocity_gradient_term(volume_g, -v_ig, grad_w)
+        sums.whole_kernel = 0
+        if ti.static(self.repulsion > 0.0):
+            sums.acc += boundary.repulsive_wall_acceleration(
+                x_ig, r2, self.repulsion_r0, self.repulsion * prm.sound_speed * prm.sound_speed)
+
+    # ----------------------------------------------------------- the leap-frog
+    @ti.func
+    def leapfrog(self, go):
         """E32 leap-frog with a variable step, as the water's (v, ρ and σ kicked by
         ½(dt_{n-1} + dt_n) times their rates, x drifted by dt_n v^{n+1/2}), with Bui et al.
         2008's return mapping (tension cracking, stress scaling; physics.soil) applied to
         the half-step stress, and to the whole-step stress predicted from it that the next
         step's passes see. The accumulated plastic strain grows by E20's λ̇/sqrt(3) over
         the kick and by what the return mapping removes. dt_n = min(C h / (c_p + max|v|)
-        (E33 with the P-wave speed c_p ≥ c_s0), C_f sqrt(h / max|a|)). Then the checks."""
-        sim = self.sim
+        (E33 with the P-wave speed c_p ≥ c_s0), C_f sqrt(h / max|a|)); in a coupled scene
+        the water's leap-frog chose it for both. Then the checks."""
         prm = self.params[None]
-        dt, kick = sim.dt[None], sim.kick[None]      # coupled: the water's leap-frog chose
-        if ti.static(not sim.has_water):
-            dt = sim._acoustic_and_force_step(prm.p_wave_speed)
-            kick = sim._begin_leapfrog(dt)
-        for i in range(n):
-            sp = self.particles
+        dt, kick = self.clock.dt[None], self.clock.kick[None]
+        if ti.static(not self.has_water):
+            dt = self.clock.acoustic_and_force_step(prm.p_wave_speed)
+            kick = self.clock.begin(dt, go)
+        sp = self.particles
+        for i in range(sp.count() * go):
             a, drho = sp.dv[i], sp.drho[i]
             dsigma, dsigma_zz = sp.dsigma[i], sp.dsigma_zz[i]
             v_half = sp.v_half[i] + kick * a
@@ -341,16 +348,16 @@ class SoilPhase:
             sp.sigma[i] = sigma
             sp.sigma_zz[i] = sigma_zz
             sp.plastic_strain[i] += kick * sp.plastic_rate[i] + removed
-            finite = sim._finite(sigma[0, 0]) and sim._finite(sigma[1, 1]) \
-                and sim._finite(sigma[0, 1]) and sim._finite(sigma_zz)
-            code = sim._failure_code(x, v, sp.rho[i], prm.p_wave_speed, finite)
+            finite = self.checks.finite(sigma[0, 0]) and self.checks.finite(sigma[1, 1]) \
+                and self.checks.finite(sigma[0, 1]) and self.checks.finite(sigma_zz)
+            code = self.checks.failure_code(x, v, sp.rho[i], prm.p_wave_speed, finite)
             if ti.static(self.outflow):
-                if code == 3:                    # thrown out of the domain: removed
+                if code == OUTSIDE_DOMAIN:       # thrown out of the domain: removed
                     sp.kind[i] = ParticleSet.DEAD
                     ti.atomic_add(self.removed[None], 1)
                     code = 0
             if code != 0:
-                ti.atomic_min(sim.failure[None], sim.failure_key(sp.id[i], 1, code))
+                self.checks.report(sp.id[i], 1, code)
 
     # ----------------------------------------------------------- read-out
     def state(self, initial_x: np.ndarray) -> dict[str, np.ndarray]:
@@ -371,5 +378,5 @@ class SoilPhase:
         s["sqrt_j2"] = np.sqrt(np.maximum(j2, 0.0))
         s["displacement"] = s["x"] - initial_x
         # the paper's erodible state (figure 9): moved more than the initial spacing
-        s["erodible"] = np.linalg.norm(s["displacement"], axis=1) > self.sim.dx
+        s["erodible"] = np.linalg.norm(s["displacement"], axis=1) > self.dx
         return s

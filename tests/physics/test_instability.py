@@ -18,8 +18,9 @@ def _simulation(ti):
 
 def _poke(sim, particle, field, value):
     """Set one particle's value, wherever the cell sort has put it."""
-    slot = int(np.nonzero(sim.water.id.to_numpy()[: sim.water.n] == particle)[0][0])
-    getattr(sim.water, field)[slot] = value
+    water = sim.water.particles
+    slot = int(np.nonzero(water.id.to_numpy()[: water.n] == particle)[0][0])
+    getattr(water, field)[slot] = value
 
 
 @pytest.mark.parametrize("field, value, reason", [

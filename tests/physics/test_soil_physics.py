@@ -139,11 +139,10 @@ def test_a_soil_scene_launches_only_soil_passes(tmp_path):
                       ["numerics.dx=0.01", "run.end_time=0.01", "run.output_interval=0.01"])
     s = run_case(cfg, tmp_path / "run", progress=False, kernel_profiler=True).summary
     launched, steps = s["kernels_launched"], s["steps"]
-    assert {"walls_from_soil", "soil_rates", "soil_leapfrog"} <= set(launched)
-    for name in ("walls_from_soil", "soil_rates", "soil_leapfrog"):
-        assert launched[name] == steps
+    assert {"walls_from_soil", "soil_rates", "soil_leapfrog"} <= set(s["compiled_passes"])
+    assert steps <= launched["_step"] <= steps + 2
     assert not any(k.startswith("water") or k == "walls_from_water" or "probe" in k
-                   for k in launched), launched
+                   for k in s["compiled_passes"] + list(launched)), launched
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["counts"]["soil"] == 200 and summary["counts"]["water"] == 0
     assert math.isfinite(summary["particle_steps_per_s"])

@@ -48,14 +48,29 @@ def test_solver_knows_no_files_or_pixels(path):
                    for n in names)
 
 
-def test_every_solver_kernel_cites_its_equations_or_says_what_it_sorts():
-    from taichi_sph.solver import simulation
-    source = Path(simulation.__file__).read_text(encoding="utf-8")
-    tree = ast.parse(source)
-    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef)):
-        for f in (n for n in cls.body if isinstance(n, ast.FunctionDef)):
-            if any(ast.unparse(d) == "ti.kernel" for d in f.decorator_list):
-                doc = ast.get_docstring(f) or ""
-                assert doc, f"kernel {f.name} has no docstring"
-                if f.name.startswith("water_") or f.name.startswith("walls_"):
-                    assert "E" in doc and any(ch.isdigit() for ch in doc), f.name
+def _solver_passes():
+    """(module, function) for every pass of a phase: a ti.func of a solver class whose last
+    argument is the step's gate ``go``."""
+    for path in _modules("solver"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for cls in (n for n in tree.body if isinstance(n, ast.ClassDef)):
+            for f in (n for n in cls.body if isinstance(n, ast.FunctionDef)):
+                args = [a.arg for a in f.args.args]
+                if args[0] == "self" and args[-1] == "go" and "checks" not in path.name \
+                        and not f.name.startswith("_"):
+                    yield path.name, f
+
+
+@pytest.mark.parametrize("module, func", list(_solver_passes()),
+                         ids=lambda x: x if isinstance(x, str) else x.name)
+def test_every_pass_of_a_phase_cites_its_equations(module, func):
+    doc = ast.get_docstring(func) or ""
+    assert doc, f"{module}: pass {func.name} has no docstring"
+    if module in ("water.py", "soil.py"):
+        assert "E" in doc and any(ch.isdigit() for ch in doc), func.name
+
+
+def test_the_solver_passes_are_found():
+    names = {f.name for _, f in _solver_passes()}
+    assert {"ghosts_from_water", "rates", "leapfrog", "ghosts_from_soil", "lift",
+            "advance"} <= names

@@ -1,0 +1,109 @@
+"""The stability checks of every step, and the error a failing run stops with.
+
+Each leap-frog checks its particles after the drift (``Checks.failure_code``) and a failing
+particle writes its key into the step's failure record, the smallest key winning; the run
+then stops with the step, the time, the particle and the reason (``InstabilityError``).
+"""
+import numpy as np
+import taichi as ti
+
+# Codes of the stability checks (the first that applies to a particle is reported; of
+# several failing particles, the lowest id).
+FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
+            2: "a particle faster than the sound speed (c_f0 for water, the P-wave speed "
+               "for soil)",
+            3: "a particle outside the domain",
+            4: "a particle through a wall (past its first ghost layer)",
+            5: "no free particle slot for an inflow's next particle: raise run.max_particles "
+               "(or let water leave through domain.outflow)"}
+NO_FAILURE = 2**31 - 1
+PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + code
+OUTSIDE_DOMAIN = 3
+
+
+class InstabilityError(RuntimeError):
+    """The run went unstable: says at which step and time, which particle, and why."""
+
+    def __init__(self, step: int, time: float, particle: int, reason: str, position, velocity,
+                 phase: str = "water"):
+        self.step, self.time, self.particle, self.reason = step, time, particle, reason
+        self.position, self.velocity, self.phase = position, velocity, phase
+        super().__init__(
+            f"unstable at step {step}, t = {time:.6g} s: {phase} particle {particle} "
+            f"({reason}) at x = ({position[0]:.5g}, {position[1]:.5g}) m, "
+            f"v = ({velocity[0]:.4g}, {velocity[1]:.4g}) m/s")
+
+
+def instability(key: int, step: int, time: float, phases: dict) -> InstabilityError:
+    """The error for failure ``key``, the particle found by id in its phase's set
+    (``phases``: "water"/"soil" to ParticleSet)."""
+    rest, code = divmod(key, 8)
+    particle, phase = divmod(rest, 2)
+    particles = phases[PHASE_NAMES[phase]]
+    used = particles.n
+    ids, x, v = (f.to_numpy()[:used] for f in (particles.id, particles.x, particles.v))
+    row = int(np.flatnonzero(ids == particle)[0])
+    return InstabilityError(step, time, particle, FAILURES[code], x[row], v[row],
+                            PHASE_NAMES[phase])
+
+
+@ti.data_oriented
+class Checks:
+    """What a particle must satisfy after its drift: finite values, slower than its phase's
+    signal speed, inside the domain, outside every wall's box (a gate's as it rises:
+    ``box_lift``, None for fixed walls)."""
+
+    def __init__(self, domain_lo, domain_hi, solid_boxes, dx: float, real, box_lift=None):
+        self.real = real
+        self.domain_lo, self.domain_hi = tuple(domain_lo), tuple(domain_hi)
+        # A particle is "inside a wall" once it is past the first ghost layer, half a
+        # spacing behind the face: a centre on the face itself is still a fluid particle.
+        m = 0.5 * dx
+        self.solid_boxes = [((lo[0] + m, lo[1] + m), (hi[0] - m, hi[1] - m))
+                            for _, lo, hi in solid_boxes]
+        self.box_lift = box_lift
+        self.lifted = box_lift is not None
+        self.failure = ti.field(ti.i32, shape=())
+
+    @ti.func
+    def report(self, particle_id, phase, code):
+        """Record a failing particle: the key (id · 2 + phase) · 8 + code, phase 0 for water
+        and 1 for soil; the smallest key of a step wins."""
+        ti.atomic_min(self.failure[None], (particle_id * 2 + phase) * 8 + code)
+
+    @ti.func
+    def failure_code(self, x, v, rho, speed_limit, finite_stress):
+        """The stability check of one particle after its drift (FAILURES: 0 when it passes):
+        non-finite values, faster than ``speed_limit``, outside the domain, inside a wall."""
+        code = 0
+        speed2 = v.norm_sqr()
+        if not (self.finite(speed2) and self.finite(x[0]) and self.finite(x[1])
+                and self.finite(rho) and finite_stress):
+            code = 1
+        elif speed2 > speed_limit * speed_limit:
+            code = 2
+        elif not (self.domain_lo[0] <= x[0] <= self.domain_hi[0]
+                  and self.domain_lo[1] <= x[1] <= self.domain_hi[1]):
+            code = OUTSIDE_DOMAIN
+        else:
+            for k in ti.static(range(len(self.solid_boxes))):
+                lo, hi = ti.static(self.solid_boxes[k])
+                lift = 0.0
+                if ti.static(self.lifted):
+                    lift = self.box_lift[k]
+                if lo[0] < x[0] < hi[0] and lo[1] + lift < x[1] < hi[1] + lift:
+                    code = 4
+        return code
+
+    @ti.func
+    def finite(self, value):
+        """True unless value is NaN or ±inf; checks the exponent bits, which fast-math
+        cannot optimise away as it can ``x != x``."""
+        ok = True
+        if ti.static(self.real == ti.f64):
+            ok = (ti.bit_cast(ti.cast(value, ti.f64), ti.u64) & ti.u64(0x7FF0000000000000)) \
+                != ti.u64(0x7FF0000000000000)
+        else:
+            ok = (ti.bit_cast(ti.cast(value, ti.f32), ti.u32) & ti.u32(0x7F800000)) \
+                != ti.u32(0x7F800000)
+        return ok

@@ -1,0 +1,127 @@
+"""The ghost particles of the walls: their fixed arrays, and a gate that rises.
+
+The ghosts are shared by the phases: the water sets their pressure (solver/water.py, E30–E31)
+and the soil their stress (solver/soil.py), each adding the fields it needs before
+``upload``. A gate (``walls[].lift_speed``) moves its box's ghosts at each step
+(``lift``), and the walls are re-sorted by cell.
+"""
+import numpy as np
+import taichi as ti
+
+from ..core.particles import ParticleSet
+
+
+@ti.data_oriented
+class GhostWalls:
+    """The ghosts of ``scene.solid_boxes``. Which fixed arrays they keep follows the
+    water's and the soil's wall options (``numerics.water_wall``, ``ghost_sampling``,
+    ``wall_normal``, ``wall_tension``) and whether a box rises."""
+
+    def __init__(self, scene, plan, grid, real, deterministic: bool):
+        n = scene.cfg.numerics
+        self.real = real
+        dummy = n.water_wall == "adami2012"
+        self.mirrors = n.ghost_sampling == "mirror_point"     # mirror points, any phase's
+        mirror_sampling = self.mirrors and not dummy
+        geometric_normal = n.wall_normal == "geometric" and not mirror_sampling and not dummy
+        self.hold_tension = n.wall_tension == "hold_off_face"
+        self.lifted = plan.lifted_walls
+        # the wall's own normal: for the geometric normal, the held tension, a moving gate,
+        # the dummies' normal artificial viscosity
+        self.normals = (geometric_normal or self.hold_tension or self.lifted
+                        or (dummy and n.wall_viscosity()))
+        # where the velocity is mirrored about the wall's own normal, a corner ghost takes
+        # the reflection through both walls instead (scene.mirror.wall_images)
+        self.corners = geometric_normal or mirror_sampling
+        self.particles = ParticleSet("walls", scene.wall_x.shape[0], grid, deterministic)
+        g = self.particles
+        g.add("x", real, (2,), state=True)
+        g.add("mass", real, state=True)
+        if self.mirrors:
+            g.add("x_mirror", real, (2,), state=True)
+        if self.normals:
+            g.add("normal", real, (2,), state=True)
+        if self.hold_tension:
+            g.add("depth", real, state=True)     # the ghost's distance behind the face
+        if self.corners:
+            g.add("corner", ti.i32, state=True)  # 1: mirrored through a corner
+        self.box_lift = None
+        if self.lifted:
+            # each ghost's box (scene.solid_boxes); per box its lift so far, this step's
+            # rise, and the velocity that rise gives the ghost images (lift)
+            g.add("box", ti.i32, state=True)
+            n_boxes = len(scene.solid_boxes)
+            self.box_lift = ti.field(real, shape=n_boxes)
+            self.box_rise = ti.field(real, shape=n_boxes)
+            self.box_velocity = ti.Vector.field(2, real, shape=n_boxes)
+            self.box_speed = ti.field(real, shape=n_boxes)
+            self.box_height = ti.field(real, shape=n_boxes)
+            lifts = np.array(scene.wall_lifts, dtype=np.float64).reshape(n_boxes, 2)
+            np_real = np.float64 if real == ti.f64 else np.float32
+            self.box_speed.from_numpy(lifts[:, 0].astype(np_real))
+            self.box_height.from_numpy(lifts[:, 1].astype(np_real))
+
+    def upload(self, scene, with_volume: bool) -> None:
+        """The ghosts' fixed arrays (every phase has added its fields by now), in cell order;
+        a gate back where it started."""
+        density = (scene.cfg.materials.water or scene.cfg.materials.soil).density
+        arrays = dict(x=scene.wall_x, mass=density * scene.wall_volume)
+        if with_volume:                     # the soil's ghosts weigh by their volume
+            arrays["volume"] = scene.wall_volume
+        if self.mirrors:
+            arrays["x_mirror"] = scene.wall_mirror
+        if self.normals:
+            arrays["normal"] = scene.wall_normals
+        if self.hold_tension:
+            arrays["depth"] = scene.wall_depths
+        if self.corners:
+            arrays["corner"] = scene.wall_corners.astype(np.int32)
+        if self.lifted:
+            arrays["box"] = scene.wall_box.astype(np.int32)
+            self.box_lift.fill(0.0)
+            self.box_velocity.fill(0.0)
+        self.particles.upload(**arrays)
+        self.particles.sort()
+
+    @ti.func
+    def lift(self, time, dt, go):
+        """A gate (``walls[].lift_speed``): each lifted box stands at min(U t, its lift
+        height) above where it started; its ghosts and their mirror points rise by this
+        step's share, and its velocity (0, rise/dt) is what ``advancing_velocity`` reads.
+        A box that has stopped rises no more. Loops at the kernel's top level."""
+        for b in range(self.box_lift.shape[0] * go):
+            lift = ti.cast(ti.min(self.box_speed[b] * time, self.box_height[b]), self.real)
+            rise = ti.max(lift - self.box_lift[b], 0.0)
+            self.box_rise[b] = rise
+            self.box_lift[b] = lift
+            self.box_velocity[b] = ti.Vector([0.0, rise / dt], self.real)
+        for g in range(self.particles.count() * go):
+            up = ti.Vector([0.0, self.box_rise[self.particles.box[g]]], self.real)
+            self.particles.x[g] += up
+            if ti.static(self.mirrors):
+                self.particles.x_mirror[g] += up
+
+    @ti.func
+    def advancing_velocity(self, g):
+        """The part of ghost g's wall velocity that advances on the particles,
+        max(u·n, 0) n, with u the velocity of its box (``lift``; 0 for a fixed wall) and n
+        the wall's normal towards the particles. A wall that advances pushes: a dummy
+        particle moves with it, a mirror image takes 2 u_n - ṽ_n (no penetration of a
+        moving wall). One that recedes, as a lifted gate's bottom does, is a wall at rest
+        where it now stands and never sucks the water or the soil after it (the image about
+        u would recede at 2u, and its continuity pull water into the gap as a jet faster
+        than the head drives: a column released by a gate lifted at 4 m/s then ran 20%
+        ahead of one whose gate was removed). The tangential motion of a gate changes
+        nothing at a free-slip wall, and the gate touches the bed with its bottom face
+        only."""
+        advance = ti.Vector.zero(self.real, 2)
+        if ti.static(self.lifted):
+            u, n = self.box_velocity[self.particles.box[g]], self.particles.normal[g]
+            advance = ti.max(u.dot(n), 0.0) * n
+        return advance
+
+    def state(self) -> dict:
+        """The ghosts' positions, and where the water sets them their pressure and density,
+        float64, in the scene's order."""
+        names = ("x", "p", "rho") if hasattr(self.particles, "p") else ("x",)
+        return {k: v.astype(np.float64) for k, v in self.particles.gather(*names).items()}
