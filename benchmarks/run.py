@@ -30,6 +30,7 @@ also tables benchmarks/peers.py's comparison with PySPH (results_peers.json) whe
     python benchmarks/run.py --only soil_collapse   # rerun one case's rows, keep the others
     python benchmarks/run.py --arch cuda  # every row on the GPU (run.arch)
     python benchmarks/run.py --table-only # rewrite RESULTS.md and the figures from results.json
+    python benchmarks/run.py --table-only --note "..."   # and keep a note under its header
 
 Writes benchmarks/RESULTS.md and benchmarks/results.json (committed), the figures under
 benchmarks/figures/, and a run folder per row under benchmarks/out/suite/ (ignored by git).
@@ -553,7 +554,8 @@ def _arch(rows: list[dict]) -> str:
 
 
 def write_results(rows: list[dict], table: Path, figures: Path, command: str,
-                  calibration: dict | None, calibrations: dict, date: str) -> None:
+                  calibration: dict | None, calibrations: dict, date: str,
+                  notes: list[str] = ()) -> None:
     arch = _arch(rows)
     lines = ["# Benchmark results: the suite", "",
              f"Written by `{command}` on {date}, {platform.machine()}, "
@@ -566,6 +568,8 @@ def write_results(rows: list[dict], table: Path, figures: Path, command: str,
              f"(`{figures.relative_to(ROOT)}/`). The studies behind each case are in "
              "RESULTS_water.md, RESULTS_soil.md, RESULTS_coupled.md and RESULTS_jets.md."]
     lines += calibration_line(calibration)
+    for note in notes:                  # what else the rows' times ran beside (--note)
+        lines += ["", f"**Note:** {note}"]
     if len({r.get("date", date) for r in rows}) > 1:     # say which rows ran on which day
         lines += days_lines(rows, calibrations, date)
     if "cuda" not in arch:
@@ -602,6 +606,9 @@ def main():
                     help="rewrite the table and figures from the results file")
     ap.add_argument("--arch", choices=("cpu", "cuda", "vulkan"), default="cpu",
                     help="Taichi backend of every row (run.arch)")
+    ap.add_argument("--note", action="append", default=[],
+                    help="a line the table prints under its header, kept in the results file "
+                         "until the next full run (what else ran beside the rows, say)")
     args = ap.parse_args()
     if args.quick:
         where = _suite_dir(True)
@@ -615,9 +622,12 @@ def main():
     # each row keeps the day it ran (--only keeps the other cases' rows), and each day the
     # calibration row that puts its times beside the other days'
     calibrations = old.get("calibrations", {})
+    notes = old.get("notes", []) + args.note
     if args.table_only:
         rows, calibration, command = old["rows"], old.get("calibration"), old["command"]
         date = old.get("date", "")
+        if args.note:
+            results.write_text(json.dumps(dict(old, notes=notes), indent=1, default=float))
     else:
         todo = [(c, series, rung, o + ([f"run.arch={args.arch}"] if args.arch != "cpu" else []))
                 for c, series, rung, o in plan(args.quick, args.finest, args.only)]
@@ -634,7 +644,7 @@ def main():
             rows.sort(key=lambda r: CASE_ORDER.index(r["case"]))
             command = old.get("command", where_cmd)
         else:
-            rows, command, calibrations = fresh, where_cmd, {}
+            rows, command, calibrations, notes = fresh, where_cmd, {}, list(args.note)
         full = (json.loads((ROOT / "benchmarks" / "results.json").read_text())["rows"]
                 if args.quick and (ROOT / "benchmarks" / "results.json").exists() else None)
         evaluate_errors(rows, full)
@@ -647,9 +657,10 @@ def main():
                                        "machine": {"arch": platform.machine(),
                                                    "cores": len(os.sched_getaffinity(0))},
                                        "calibration": calibration,
-                                       "calibrations": calibrations, "rows": rows},
+                                       "calibrations": calibrations, "notes": notes,
+                                       "rows": rows},
                                       indent=1, default=float))
-    write_results(rows, table, figures, command, calibration, calibrations, date)
+    write_results(rows, table, figures, command, calibration, calibrations, date, notes)
     print(table.read_text())
 
 

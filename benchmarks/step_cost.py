@@ -1,0 +1,144 @@
+"""The cost of a step, side by side with an earlier commit, in one run.
+
+Runs the same rows with this tree and with ``--base`` (a commit, checked out as a git worktree
+under benchmarks/out/, ignored), alternating one run of each, each ``taichi-sph run`` in a
+process of its own with the Taichi offline cache off (so each compiles from scratch): the
+dam break at 800, 3200 and 12 800 water particles and the erodible dam break at H/Δx = 35,
+each for a stretch of simulated time. Tables the particle-steps per second (the stepping
+loop), the compile time (first step included), the ratio of each, and whether the two wrote
+the same probes.csv and series.csv. The ratios of particle-steps per second are what issue 25
+asks of the step: at least 2.5× at 800, 1.6× at 3200, no slower at 12 800, and 1.3× on the
+erodible dam break.
+
+    python benchmarks/step_cost.py --base cb6be81           # two pairs a row (~15 min here)
+    python benchmarks/step_cost.py --base cb6be81 --pairs 1 --only 800
+
+Writes benchmarks/RESULTS_step.md and benchmarks/results_step.json.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import filecmp
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "out" / "step_cost"
+
+# label, config, overrides (each row's stretch of simulated time is its end_time)
+ROWS = [
+    ("dam break, 800 water", "configs/dam_break.toml",
+     ["numerics.dx=0.03", "run.end_time=2.0"]),
+    ("dam break, 3200 water", "configs/dam_break.toml",
+     ["numerics.dx=0.015", "run.end_time=1.0"]),
+    ("dam break, 12800 water", "configs/dam_break.toml",
+     ["numerics.dx=0.0075", "run.end_time=0.25"]),
+    ("erodible dam break, H/Δx = 35", "configs/erodible_dam_break.toml",
+     ["numerics.dx=0.01", "run.end_time=0.15", "validation.interfaces.times=[0.15]",
+      "run.output_interval=0.15"]),
+]
+
+
+def _worktree(commit: str) -> Path:
+    sha = subprocess.run(["git", "rev-parse", "--short", commit], cwd=ROOT, check=True,
+                         capture_output=True, text=True).stdout.strip()
+    path = OUT / f"base-{sha}"
+    if not path.exists():
+        OUT.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "worktree", "add", "--detach", str(path), sha], cwd=ROOT,
+                       check=True, capture_output=True)
+    return path
+
+
+def _run(tree: Path, label: str, config: str, overrides: list[str], tag: str) -> dict:
+    out = OUT / "runs" / f"{tag}-{label.split(',')[0].replace(' ', '_')}-{len(overrides)}"
+    cmd = [sys.executable, "-m", "taichi_sph", "run", config, "--out", str(out), "--overwrite",
+           "--quiet"] + [a for o in overrides for a in ("--set", o)]
+    env = dict(os.environ, TI_OFFLINE_CACHE="0")
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{tag} {label}: {proc.stderr[-2000:]}")
+    s = json.loads((out / "summary.json").read_text())
+    return {"p_steps_per_s": s["particle_steps_per_s"], "steps": s["steps"],
+            "compile_s": s["wall_time_s"]["compile_and_first_step"],
+            "run_s": s["wall_time_s"]["run"], "out": out}
+
+
+def _same(a: Path, b: Path) -> str:
+    files = [f for f in ("probes.csv", "series.csv") if (a / f).exists()]
+    if all(filecmp.cmp(a / f, b / f, shallow=False) for f in files):
+        return "identical " + ", ".join(files)
+    return "differ: " + ", ".join(f for f in files if not filecmp.cmp(a / f, b / f, shallow=False))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--base", required=True, help="the commit to compare with")
+    ap.add_argument("--pairs", type=int, default=2, help="alternating runs of each, a row")
+    ap.add_argument("--only", action="append", help="rows whose label contains this")
+    args = ap.parse_args()
+    base = _worktree(args.base)
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                           capture_output=True, text=True).stdout.strip()
+    rows = []
+    for label, config, overrides in ROWS:
+        if args.only and not any(o in label for o in args.only):
+            continue
+        runs = {"base": [], "new": []}
+        for k in range(args.pairs):
+            for tag, tree in (("base", base), ("new", ROOT)):
+                r = _run(tree, label, config, overrides, f"{tag}{k}")
+                runs[tag].append(r)
+                print(f"{label} {tag}: {r['p_steps_per_s'] / 1e6:.3f} M p-steps/s, compile "
+                      f"{r['compile_s']:.1f} s", flush=True)
+        med = {t: {q: statistics.median(r[q] for r in runs[t])
+                   for q in ("p_steps_per_s", "compile_s")} for t in runs}
+        rows.append({"case": label, "overrides": overrides, "steps": runs["new"][0]["steps"],
+                     "base": med["base"], "new": med["new"],
+                     "speed_ratio": med["new"]["p_steps_per_s"] / med["base"]["p_steps_per_s"],
+                     "compile_ratio": med["new"]["compile_s"] / med["base"]["compile_s"],
+                     "outputs": _same(runs["base"][0]["out"], runs["new"][0]["out"]),
+                     "all": {t: [{k: v for k, v in r.items() if k != "out"} for r in runs[t]]
+                             for t in runs}})
+    result = {"date": datetime.date.today().isoformat(), "machine": platform.machine(),
+              "cores": os.cpu_count(), "base": args.base, "head": head + (" + changes"
+                                                                          if dirty else ""),
+              "pairs": args.pairs, "rows": rows}
+    (ROOT / "benchmarks" / "results_step.json").write_text(json.dumps(result, indent=1) + "\n")
+    _write_table(result)
+
+
+def _write_table(result: dict) -> None:
+    lines = [
+        "# Benchmark results: the cost of a step, side by side",
+        "",
+        f"Written by `python benchmarks/step_cost.py --base {result['base']}` on "
+        f"{result['date']}, {result['machine']}, {result['cores']} cores, `ti.cpu`, f32: "
+        f"{result['head']} against {result['base']}, {result['pairs']} alternating runs of "
+        "each a row (the median), each `taichi-sph run` in a process of its own with Taichi's "
+        "offline cache off. Particle-steps/s of the stepping loop; compile: the first step "
+        "with every compile.",
+        "",
+        "| case | steps | p-steps/s, base | p-steps/s, new | ratio | compile s, base | "
+        "compile s, new | ratio | probes.csv, series.csv |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["rows"]:
+        lines.append(
+            f"| {r['case']} | {r['steps']} | {r['base']['p_steps_per_s'] / 1e6:.3f} M | "
+            f"{r['new']['p_steps_per_s'] / 1e6:.3f} M | {r['speed_ratio']:.2f} | "
+            f"{r['base']['compile_s']:.1f} | {r['new']['compile_s']:.1f} | "
+            f"{r['compile_ratio']:.2f} | {r['outputs']} |")
+    (ROOT / "benchmarks" / "RESULTS_step.md").write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
