@@ -48,3 +48,50 @@ def launched_kernels() -> dict[str, int]:
         name, task = (match.group(1), match.group(2)) if match else (record.name, "0")
         counts.setdefault(name, []).append(task)
     return {name: tasks.count(min(tasks)) for name, tasks in counts.items()}
+
+
+class Launcher:
+    """A data-oriented object's kernel, launched at every step with the fewest Python calls.
+
+    Taichi's ``kernel(*args)`` checks its arguments, looks the compiled kernel up and builds
+    a launch context at each call: about 0.2 ms here, as much as a small scene's whole step.
+    Once the kernel has compiled (the first call goes through Taichi as usual), this keeps
+    the compiled kernel and launches it directly with the scalar arguments' values (``kinds``:
+    "f" or "i" each). Taichi 1.7's program interface; where it is not there (another Taichi),
+    every call goes through Taichi's own path, as before.
+    """
+
+    def __init__(self, bound_kernel, kinds: str = ""):
+        self.bound, self.kinds = bound_kernel, kinds
+        self._direct = None
+
+    def __call__(self, *args) -> None:
+        if self._direct is not None:
+            self._direct(*args)
+            return
+        self.bound(*args)                   # compiles at the first call
+        try:
+            self._direct = self._bind(args)
+        except (AttributeError, KeyError, TypeError):
+            self._direct = self.bound       # no direct path in this Taichi
+
+    def _bind(self, args):
+        from taichi.lang import impl
+        primal, owner = self.bound._primal, self.bound._kernel_owner
+        key = primal.ensure_compiled(owner, *args)
+        t_kernel = primal.compiled_kernels[key]
+        prog = impl.get_runtime().prog
+        compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
+        setters = []
+        for k, kind in enumerate(self.kinds):
+            setters.append((k, kind == "f"))
+
+        def launch(*values):
+            ctx = t_kernel.make_launch_context()
+            for (k, is_float), value in zip(setters, values):
+                if is_float:
+                    ctx.set_arg_float((k,), float(value))
+                else:
+                    ctx.set_arg_int((k,), int(value))
+            prog.launch_kernel(compiled, ctx)
+        return launch

@@ -24,6 +24,7 @@ import math
 import numpy as np
 import taichi as ti
 
+from ..core.backend import Launcher
 from ..core.grid import Grid
 from ..core.kernels import SUPPORT
 from ..core.neighbours import Neighbourhood
@@ -109,6 +110,9 @@ class Simulation:
                         force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
         self.gate_moved = False                      # since the ghosts were uploaded
         self.compiled_passes: list[str] = []         # what the step kernel holds, compiled
+        # the step and the probes' sampling, launched without Taichi's per-call checks
+        self._launch_step = Launcher(self._step, "fi")
+        self._launch_sample = Launcher(self.probes.sample) if self.probes is not None else None
         self.reset()
 
     def reset(self) -> None:
@@ -220,10 +224,11 @@ class Simulation:
                     raise RuntimeError("the probes' device block is full: read_probes() "
                                        "before stepping on")
                 batch = min(batch, PROBE_BLOCK - self.probe_rows)
+            launch_step, launch_sample = self._launch_step, self._launch_sample
             for _ in range(batch):
-                self._step(until, cap)
+                launch_step(until, cap)
                 if self.probes_every_step:       # a launch of its own (solver/probes.py)
-                    self.probes.sample()
+                    launch_sample()
             if self.probes_every_step:
                 self.probe_rows += batch
             status = self.clock.status.to_numpy()
@@ -251,7 +256,7 @@ class Simulation:
     def sample_probes(self) -> bool:
         """Record the probe readings at the current time on the device; True when the
         block is full and must be read with ``read_probes`` before the next sample."""
-        self.probes.sample()
+        self._launch_sample()
         self.probe_rows += 1
         return self.probes_full()
 
