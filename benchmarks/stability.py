@@ -386,10 +386,22 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
 
 # Which defaults each group's committed rows ran with (a group rerun by --group keeps the
 # others' rows): update it with the rows.
-GROUP_DAYS = ("The walls group ran on 2026-12-20 with the defaults of that day. The other "
-              "groups ran on 2026-12-16/17 with the defaults of then: the water's mirror "
-              "ghosts (now numerics.water_wall = \"mirror_ghosts\"), the soil without its wall "
-              "repulsion and density diffusion; they have not been rerun since.")
+GROUP_DAYS = ("The walls group ran on 2026-12-20 and the cfl, violent and jitter groups on "
+              "2026-12-23, with the defaults of 2026-12-20 (the cfl, violent and jitter rows "
+              "beside benchmarks/soil.py and the test suite on the same two cores: their run s "
+              "are high). The long "
+              "group ran on 2026-12-16/17 with the defaults of then: the water's mirror ghosts "
+              "(now numerics.water_wall = \"mirror_ghosts\"), the soil without its wall "
+              "repulsion and density diffusion; it has not been rerun since. "
+              "With the defaults of 2026-12-20, two rows that completed with those of "
+              "2026-12-16/17 now stop (cleanly, so they pass): the 2× taller dam break, whose "
+              "run-up climbs past the tank's top (1.8 m) at the right wall, so that spray "
+              "falls outside the tank, where a dummy wall holds nothing, and leaks through the "
+              "floor's outer end (the jets' first mode, benchmarks/WALL_STUDY.md); and the soil "
+              "collapse jittered by 20% and 30% of Δx, which the soil's wall repulsion throws "
+              "at step 39 and 44: its range r0 = Δx is the lattice's own distance to the first "
+              "ghost, so a grain jittered nearer the floor is pushed hard (with "
+              "numerics.soil_wall_repulsion = 0 the 20% row completes).")
 WALLS_NOTE = (
     "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without "
     "the repulsive wall force a grain passes the back wall's first ghost layer at "
