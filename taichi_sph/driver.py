@@ -256,7 +256,6 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
             from .render import LiveVideo
             live = LiveVideo(cfg, folder.path, scene.wall_x, log=bar.message)
             video_clock = _Every(live.interval)
-        if video:
             clocks.append(video_clock)
         runaway = _Runaway(cfg, sim)
 

@@ -82,9 +82,7 @@ class Launcher:
         t_kernel = primal.compiled_kernels[key]
         prog = impl.get_runtime().prog
         compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
-        setters = []
-        for k, kind in enumerate(self.kinds):
-            setters.append((k, kind == "f"))
+        setters = [(k, kind == "f") for k, kind in enumerate(self.kinds)]
 
         def launch(*values):
             ctx = t_kernel.make_launch_context()

@@ -106,6 +106,8 @@ class ParticleSet:
 
     @ti.func
     def _sort_slots(self, n, kind: ti.template(), go):
+        """The first ``n`` particles by cell: the cell list, then the state fields through
+        their spare copies."""
         self.cells.build(self.x, n, kind, go)
         for i in range(n):
             d = self.cells.slot(i)

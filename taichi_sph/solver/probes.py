@@ -55,7 +55,10 @@ class Probes:
         self.values = ti.field(real, shape=(PROBE_BLOCK, n))
         self.times = ti.field(ti.f64, shape=PROBE_BLOCK)
         vec = ti.types.vector(2, real)
-        self.Me = ti.types.struct(x=vec, rho0=real, c0=real)
+        self.Point = ti.types.struct(x=vec)
+        # the pressure fit's: the EOS constants read once a point (read once a pair, the
+        # sums came out different in the last bit under fast-math)
+        self.WaterPoint = ti.types.struct(x=vec, rho0=real, c0=real)
         self.Ghost = ti.types.struct(x=vec, g=ti.i32)
         self.Fit = ti.types.struct(moments=ti.types.matrix(3, 3, real),
                                    weighted=ti.types.vector(3, real))
@@ -95,7 +98,7 @@ class Probes:
         there is none."""
         sums = self.Average(weights=0.0, weighted=0.0)
         self.nbr.for_each_in_support(self.x[k], self.soil.particles, self._soil_stress_pair,
-                                     self.Me(x=self.x[k], rho0=0.0, c0=0.0), sums)
+                                     self.Point(x=self.x[k]), sums)
         sigma_yy = 0.0
         if sums.weights > 0.0:
             sigma_yy = sums.weighted / sums.weights
@@ -123,7 +126,7 @@ class Probes:
                        weighted=ti.Vector.zero(self.real, 3))
         prm = self.water.params[None]
         self.nbr.for_each_in_support(self.x[k], self.water.particles, self._pressure_pair,
-                                     self.Me(x=self.x[k], rho0=prm.rho0, c0=prm.c0), fit)
+                                     self.WaterPoint(x=self.x[k], rho0=prm.rho0, c0=prm.c0), fit)
         p = 0.0
         if fit.moments[0, 0] > 0.0:
             p = fit.weighted[0] / fit.moments[0, 0]

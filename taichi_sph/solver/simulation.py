@@ -95,8 +95,9 @@ class Simulation:
             self.walls.upload(scene, with_volume=self.soil is not None)
         self.probes = (Probes(cfg, scene, self.nbr, self.clock, self.water, self.soil, real)
                        if plan.has_probes else None)
-        # probes_every_step: the probes are sampled inside every step (their device block
-        # read with read_probes when full: advance stops there); else when the host says
+        # probes_every_step: the probes are sampled after every step, in a launch of their
+        # own (their device block read with read_probes when full: advance stops there);
+        # else when the host says (sample_probes)
         self.probes_every_step = plan.has_probes and probes_every_step
         self.probe_names = self.probes.names if self.probes is not None else []
 

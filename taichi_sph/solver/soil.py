@@ -47,12 +47,11 @@ class SoilPhase:
         self.interface = None                # its InterfaceSums (solver/coupling.py)
         self.h, self.dx = scene.h, cfg.numerics.dx
         self.has_walls, self.has_water = plan.has_walls, plan.has_water
-        self.coupled, self.lifted_walls = plan.coupled, plan.lifted_walls
+        self.coupled = plan.coupled
         self.diffusion = plan.stress_diffusion == "feng2021"
         # numerics.stress_diffusion_region = "interior": the term only where the kernel is
         # whole (no ghost within 2h, Shepard sum at least FULL_SUPPORT)
         self.interior_only = cfg.numerics.stress_diffusion_region == "interior"
-        self.mirror_sampling = cfg.numerics.ghost_sampling == "mirror_point"
         # numerics.soil_wall_repulsion: D / c_s0² of the walls' push on soil (0: none)
         self.repulsion = cfg.numerics.soil_wall_repulsion if plan.has_walls else 0.0
         self.repulsion_r0 = cfg.numerics.dx
@@ -157,7 +156,7 @@ class SoilPhase:
         for g in range(walls.count() * go):
             xg = walls.x[g]
             xs = xg
-            if ti.static(self.mirror_sampling):
+            if ti.static(self.walls.mirrors):
                 xs = walls.x_mirror[g]
             sums = self.GhostSums(weight=0.0, sigma=ti.Matrix.zero(self.real, 2, 2),
                                   sigma_zz=0.0, velocity=ti.Vector.zero(self.real, 2))
@@ -170,7 +169,7 @@ class SoilPhase:
                 sigma = sums.sigma / sums.weight
                 sigma_zz = sums.sigma_zz / sums.weight
                 v = -sums.velocity / sums.weight
-                if ti.static(self.lifted_walls):         # a gate that advances pushes
+                if ti.static(self.walls.lifted):         # a gate that advances pushes
                     v += 2.0 * self.walls.advancing_velocity(g)
             walls.soil_sigma[g] = sigma
             walls.soil_sigma_zz[g] = sigma_zz

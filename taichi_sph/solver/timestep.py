@@ -30,7 +30,10 @@ class Clock:
         self.time = ti.field(ti.f64, shape=())
         self.steps = ti.field(ti.i32, shape=())
         self.particle_steps = ti.field(ti.f64, shape=())   # Σ live particles after each step
-        self.go = ti.field(ti.i32, shape=())        # 1: this step runs
+        # 1: this step runs. Nothing reads it back, but the store is needed: without it
+        # Taichi 1.7.4's Vulkan backend (lavapipe here) got the gate wrong, and the run
+        # stopped with a failure key of code 0 (tests/physics/test_backends.py)
+        self.go = ti.field(ti.i32, shape=())
         self.status = ti.field(ti.f64, shape=len(STATUS))
 
     def reset(self) -> None:

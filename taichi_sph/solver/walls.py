@@ -20,19 +20,24 @@ class GhostWalls:
     def __init__(self, scene, plan, grid, real, deterministic: bool):
         n = scene.cfg.numerics
         self.real = real
-        dummy = n.water_wall == "adami2012"
+        # numerics.water_wall: "adami2012" (dummy particles, the default) or "mirror_ghosts"
+        # (whose options are the ghost_sampling and wall_* keys); the water reads these
+        self.dummy = n.water_wall == "adami2012"
         self.mirrors = n.ghost_sampling == "mirror_point"     # mirror points, any phase's
-        mirror_sampling = self.mirrors and not dummy
-        geometric_normal = n.wall_normal == "geometric" and not mirror_sampling and not dummy
+        self.mirror_sampling = self.mirrors and not self.dummy   # the water's, at them
+        self.geometric_normal = (n.wall_normal == "geometric" and not self.mirror_sampling
+                                 and not self.dummy)
+        # wall_tension = "hold_off_face" (the default): the wall holds water in tension off
+        # its face (solver/water.py, wall_pair_acceleration)
         self.hold_tension = n.wall_tension == "hold_off_face"
         self.lifted = plan.lifted_walls
         # the wall's own normal: for the geometric normal, the held tension, a moving gate,
         # the dummies' normal artificial viscosity
-        self.normals = (geometric_normal or self.hold_tension or self.lifted
-                        or (dummy and n.wall_viscosity()))
+        self.normals = (self.geometric_normal or self.hold_tension or self.lifted
+                        or (self.dummy and n.wall_viscosity()))
         # where the velocity is mirrored about the wall's own normal, a corner ghost takes
         # the reflection through both walls instead (scene.mirror.wall_images)
-        self.corners = geometric_normal or mirror_sampling
+        self.corners = self.geometric_normal or self.mirror_sampling
         self.particles = ParticleSet("walls", scene.wall_x.shape[0], grid, deterministic)
         g = self.particles
         g.add("x", real, (2,), state=True)

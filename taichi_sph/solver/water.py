@@ -39,18 +39,10 @@ class WaterPhase:
         self.rigid_skeleton = plan.rigid_skeleton
         self.has_inflow, self.has_outflow = plan.has_inflow, plan.has_outflow
         self.dynamic = plan.has_inflow or plan.has_outflow   # slots freed and reused
-        # numerics.water_wall: "adami2012" (dummy particles, the default) or "mirror_ghosts"
-        # (whose options are the ghost_sampling and wall_* keys)
-        self.dummy_walls = n.water_wall == "adami2012"
+        # the wall model's choices are the walls' (GhostWalls); this one acts on the water
         self.wall_viscosity = n.wall_viscosity()
-        self.mirror_sampling = n.ghost_sampling == "mirror_point" and not self.dummy_walls
-        self.geometric_normal = (n.wall_normal == "geometric" and not self.mirror_sampling
-                                 and not self.dummy_walls)
-        self.corner_images = self.geometric_normal or self.mirror_sampling
-        self.lifted_walls = plan.lifted_walls
-        # wall_tension = "hold_off_face" (the default): particles at least this far off
-        # the face keep their tension in the wall pair (the natural standoff is Δx/2).
-        self.hold_tension = n.wall_tension == "hold_off_face"
+        # with wall_tension = "hold_off_face", particles at least this far off the face keep
+        # their tension in the wall pair (the natural standoff is Δx/2)
         self.hold_distance = HOLD_OFF_FACE * n.dx
         # The water–ghost pair's gradient: with "capped", |dW/dr| never falls below its
         # peak as r shrinks (r is floored at where it peaks); 0 keeps the kernel's own.
@@ -141,30 +133,30 @@ class WaterPhase:
             prm = self.params[None]
             xg = walls.x[g]
             xs = xg
-            if ti.static(self.mirror_sampling):
+            if ti.static(self.walls.mirror_sampling):
                 xs = walls.x_mirror[g]
             sums = self.GhostSums(weight=0.0, pressure=0.0,
                                   velocity=ti.Vector.zero(self.real, 2), toward_water=xs - xg)
-            if ti.static(self.geometric_normal):
+            if ti.static(self.walls.geometric_normal):
                 sums.toward_water = walls.normal[g]
             me = self.Me(x=xg, v=ti.Vector.zero(self.real, 2), rho=0.0, p=0.0,
                          tau=ti.Matrix.zero(self.real, 2, 2))
             self.nbr.for_each_in_support(xs, self.particles, self._ghost_sample, me, sums)
             p = 0.0
             v = ti.Vector.zero(self.real, 2)
-            if ti.static(self.dummy_walls):
+            if ti.static(self.walls.dummy):
                 if sums.weight > 0.0:
                     p = sums.pressure / sums.weight
-                if ti.static(self.lifted_walls):
+                if ti.static(self.walls.lifted):
                     v = self.walls.advancing_velocity(g)
             elif sums.weight > 0.0:
                 through_corner = False
-                if ti.static(self.corner_images):
+                if ti.static(self.walls.corners):
                     through_corner = walls.corner[g] != 0
                 p = sums.pressure / sums.weight
                 v = boundary.free_slip_ghost_velocity(sums.velocity / sums.weight,
                                                       sums.toward_water, through_corner)
-                if ti.static(self.lifted_walls):     # a gate that advances pushes
+                if ti.static(self.walls.lifted):     # a gate that advances pushes
                     v += 2.0 * self.walls.advancing_velocity(g)
             walls.p[g] = p
             walls.rho[g] = prm.rho0 + p / (prm.c0 * prm.c0)
@@ -183,10 +175,10 @@ class WaterPhase:
         sums.pressure += fluid.linear_eos_pressure(rho_j, prm.rho0, prm.c0) * wt
         sums.pressure += boundary.adami_hydrostatic_term(rho_j, me.x - wp.x[j], prm.gravity,
                                                          wt)
-        if ti.static(not self.dummy_walls):
+        if ti.static(not self.walls.dummy):
             sums.velocity += wp.v[j] * wt
-        if ti.static(not self.mirror_sampling and not self.geometric_normal
-                     and not self.dummy_walls):
+        if ti.static(not self.walls.mirror_sampling and not self.walls.geometric_normal
+                     and not self.walls.dummy):
             if r2 > 0.0:
                 sums.toward_water += volume_j * self.nbr.grad_w(x_sj, r)
 
@@ -361,7 +353,7 @@ class WaterPhase:
         rho_g, mass_g = walls.rho[g], walls.mass[g]
         p_pair_i, p_pair_g = p_i, walls.p[g]
         held = False
-        if ti.static(self.hold_tension):
+        if ti.static(self.walls.hold_tension):
             # Held: off the face and leaving this ghost (v_ig·x_ig > 0), so the pull only
             # slows that pair's separation and never draws a particle in. A wall that only
             # pushes lets its continuity term stretch water it does not hold; holding
@@ -371,12 +363,12 @@ class WaterPhase:
             held = off_face >= self.hold_distance and v_ig.dot(x_ig) > 0.0
         if not held:
             p_pair_g = ti.max(p_pair_g, 0.0)
-            if ti.static(not self.dummy_walls):
+            if ti.static(not self.walls.dummy):
                 p_pair_i = ti.max(p_pair_i, 0.0)
         acc = fluid.pressure_acceleration(p_pair_i, p_pair_g, rho_i, rho_g, mass_g, grad_w)
         if ti.static(self.wall_viscosity):
             v_pair = v_ig            # mirror ghosts: the tangential parts cancel already
-            if ti.static(self.dummy_walls):   # dummies: the velocity relative to the wall,
+            if ti.static(self.walls.dummy):   # dummies: the velocity relative to the wall,
                 n_g = walls.normal[g]         # its normal part only (the wall stays free-slip)
                 v_pair = v_ig.dot(n_g) * n_g
             pi_ig = fluid.monaghan_pi(v_pair, x_ig, r2, self.h, prm.c0, 0.5 * (rho_i + rho_g),
