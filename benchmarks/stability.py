@@ -10,7 +10,8 @@ Four groups, each row a ``taichi-sph run`` in a process of its own:
 - **long**: the hydrostatic tank and the saturated layer for 20 times their usual time, with
   the drift of the energy, the pressure and the particles' positions against time.
 - **violent**: the jet at 2 and 5 times its speed, the dam break from a column twice as
-  tall, the soil collapse with φ near 0 and at 45°, with a large cohesion, and with E two
+  tall (whose spray passes over the tank's right wall: it stops saying so, and with
+  domain.outflow runs on without what spilled), the soil collapse with φ near 0 and at 45°, with a large cohesion, and with E two
   decades up and down.
 - **jitter**: every particle of the start moved at random by up to 10, 20 and 30% of Δx
   (numerics.initial_jitter).
@@ -139,6 +140,8 @@ def matrix() -> list[Stress]:
          ("inflows.0.speed=50.0",), True),
         ("dam_break column 2× taller (1.2 m × 1.2 m)", dam, DAM,     # its run-up climbs
          ("bodies.0.max=[1.2, 1.2]", "domain.max=[3.32, 7.0]"), False),  # past y = 3.5 m
+        ("dam_break column 2× taller, what spills removed (domain.outflow)", dam, DAM,
+         ("bodies.0.max=[1.2, 1.2]", "domain.max=[3.32, 7.0]", "domain.outflow=true"), False),
         ("soil_collapse φ = 1°", soil, SOIL, ("materials.soil.friction_angle=1.0",), False),
         ("soil_collapse φ = 45°", soil, SOIL, ("materials.soil.friction_angle=45.0",), False),
         ("soil_collapse c = 0 (the paper's)", soil, SOIL, (), False),

@@ -190,11 +190,11 @@ class NumericsConfig:
         "velocity gradient, as E10–E11 write it: one more neighbour pass, about 35% slower), "
         "or none", "morris1997")
     soil_wall_repulsion: float = doc(
-        "D of the repulsive force a wall's ghosts put on soil that comes closer than its "
-        "natural standoff (Monaghan 1994: D [(Δx/r)^12 - (Δx/r)^4] x/r², r < Δx), in units of "
-        "c_s0²: the ghosts' interpolated stress cannot push soil that the return mapping has "
-        "left stress-free, which then creeps through the wall; 0 turns it off. See "
-        "benchmarks/STABILITY.md", 0.1)
+        "D of the bounded repulsion a wall's ghosts put on soil that comes closer than its "
+        "natural standoff ((D/Δx) (1 - r/Δx)² x/r for r < Δx: at most D/Δx, a soft-sphere "
+        "force as in Groot & Warren 1997), in units of c_s0²: the ghosts' interpolated stress "
+        "cannot push soil that the return mapping has left stress-free, which then creeps "
+        "through the wall; 0 turns it off. See benchmarks/STABILITY.md", 0.1)
     soil_density_diffusion: float = doc(
         "δ of a Molteni–Colagrossi density diffusion among soil particles (E12's term with "
         "the soil's c_s0, no hydrostatic part: the soil's density does not carry its "
@@ -304,8 +304,9 @@ class DomainConfig:
     min: Vec2 = doc("lower-left corner of the simulated region, m; a particle leaving it stops the run",
                     required=True)
     max: Vec2 = doc("upper-right corner of the simulated region, m", required=True)
-    outflow: bool = doc("water that leaves the domain is removed and its slot reused, instead "
-                        "of stopping the run (soil leaving it still stops the run)", False)
+    outflow: bool = doc("water and soil that leave the domain, or an open tank over a side "
+                        "wall's top, are removed and their slots reused, instead of stopping "
+                        "the run", False)
 
 
 @dataclass(frozen=True, kw_only=True)

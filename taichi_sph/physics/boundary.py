@@ -38,14 +38,16 @@ def free_slip_ghost_velocity(v_interpolated, toward_water, through_corner=False)
 
 @ti.func
 def repulsive_wall_acceleration(x_ig, r2, r0, strength):
-    """Monaghan (1994)'s repulsive boundary force, in the Lennard-Jones form of Liu & Liu
-    (2003), per unit mass of particle i from ghost g at x_ig = x_i - x_g:
-    D [(r0/r)^12 - (r0/r)^4] x_ig / r² for r < r0, else 0. With r0 the lattice spacing a
-    particle at its natural standoff from the face never feels it; only one that has come
-    closer to the face than that is pushed back."""
+    """A bounded repulsion of ghost g on particle i, per unit mass, x_ig = x_i - x_g:
+    (D / r0) (1 - r/r0)² x_ig / r for r < r0, else 0, the soft-sphere form of dissipative
+    particle dynamics (Groot & Warren 1997) squared so that it starts smoothly. With r0
+    the lattice spacing a particle at its natural standoff from the face never feels it;
+    one that has come closer is pushed back by at most D / r0, the energy it can give
+    being at most D / 3 (Monaghan 1994's 12-4 form grows as (r0/r)^12 and throws a grain
+    displaced by a fifth of a spacing: benchmarks/STABILITY.md)."""
     acc = x_ig * 0.0
-    if r2 < r0 * r0:
-        q2 = r0 * r0 / r2
-        q4 = q2 * q2
-        acc = strength * (q4 * q4 * q4 - q4) / r2 * x_ig
+    if r2 < r0 * r0 and r2 > 0.0:
+        r = ti.sqrt(r2)
+        gap = 1.0 - r / r0
+        acc = strength / r0 * gap * gap / r * x_ig
     return acc

@@ -15,10 +15,13 @@ FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
             3: "a particle outside the domain",
             4: "a particle through a wall (past its first ghost layer)",
             5: "no free particle slot for an inflow's next particle: raise run.max_particles "
-               "(or let water leave through domain.outflow)"}
+               "(or let water leave through domain.outflow)",
+            6: "a particle over a side wall of the open tank, outside it: raise tank.max, "
+               "or set domain.outflow = true to remove what spills"}
 NO_FAILURE = 2**31 - 1
 PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + code
 OUTSIDE_DOMAIN = 3
+SPILLED = 6          # over the open tank's side wall: removed with domain.outflow, as code 3
 
 
 class InstabilityError(RuntimeError):
@@ -51,9 +54,13 @@ def instability(key: int, step: int, time: float, phases: dict) -> InstabilityEr
 class Checks:
     """What a particle must satisfy after its drift: finite values, slower than its phase's
     signal speed, inside the domain, outside every wall's box (a gate's as it rises:
-    ``box_lift``, None for fixed walls)."""
+    ``box_lift``, None for fixed walls), and inside an open tank (``open_tank``: its inner
+    corners; None without a tank or with a lid): a dummy wall holds particles on its inner
+    side only, so one that has passed over a side wall's top leaves the tank (removed
+    with domain.outflow, else the run stops)."""
 
-    def __init__(self, domain_lo, domain_hi, solid_boxes, dx: float, real, box_lift=None):
+    def __init__(self, domain_lo, domain_hi, solid_boxes, dx: float, real, box_lift=None,
+                 open_tank=None):
         self.real = real
         self.domain_lo, self.domain_hi = tuple(domain_lo), tuple(domain_hi)
         # A particle is "inside a wall" once it is past the first ghost layer, half a
@@ -63,6 +70,10 @@ class Checks:
                             for _, lo, hi in solid_boxes]
         self.box_lift = box_lift
         self.lifted = box_lift is not None
+        # past a side wall's inner face or under the floor's by more than half a spacing
+        self.has_open_tank = open_tank is not None
+        self.open_tank = None if open_tank is None else (
+            (open_tank[0][0] - m, open_tank[0][1] - m), open_tank[1][0] + m)
         self.failure = ti.field(ti.i32, shape=())
 
     @ti.func
@@ -93,7 +104,17 @@ class Checks:
                     lift = self.box_lift[k]
                 if lo[0] < x[0] < hi[0] and lo[1] + lift < x[1] < hi[1] + lift:
                     code = 4
+            if ti.static(self.has_open_tank):
+                lo, right = ti.static(self.open_tank)
+                if code == 0 and not (lo[0] <= x[0] <= right and x[1] >= lo[1]):
+                    code = SPILLED
         return code
+
+    @ti.func
+    def left(self, code):
+        """True for a particle that has left the scene (the domain, or the open tank over
+        a side wall): with domain.outflow it is removed instead of stopping the run."""
+        return code == OUTSIDE_DOMAIN or code == SPILLED
 
     @ti.func
     def finite(self, value):

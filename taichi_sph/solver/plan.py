@@ -160,7 +160,7 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
         if n.soil_density_diffusion > 0:
             terms.append("density diffusion among the soil (E12, Molteni & Colagrossi 2009)")
         if has_walls:
-            terms.append("ghost walls (no slip" + (", Monaghan 1994's repulsive force"
+            terms.append("ghost walls (no slip" + (", a bounded repulsion"
                                                   if n.soil_wall_repulsion > 0 else "") + ")")
         if coupled:
             terms.append(coupling.replace("the soil around", "the water around"))

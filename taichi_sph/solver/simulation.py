@@ -75,8 +75,10 @@ class Simulation:
 
         self.walls = (GhostWalls(scene, plan, self.grid, real, deterministic)
                       if plan.has_walls else None)
+        open_tank = (cfg.tank.min, cfg.tank.max) if cfg.tank and not cfg.tank.lid else None
         self.checks = Checks(cfg.domain.min, cfg.domain.max, scene.solid_boxes, self.dx, real,
-                             self.walls.box_lift if self.walls is not None else None)
+                             self.walls.box_lift if self.walls is not None else None,
+                             open_tank)
         self.clock = Clock(real, self.checks, self.params, scene.h)
         parts = (self.nbr, self.params, self.clock, self.checks, self.walls, real,
                  deterministic)

@@ -24,7 +24,6 @@ from ..core.particles import ParticleSet
 from ..physics import boundary, fluid
 from ..physics import soil as model
 from ..scene import derived
-from .checks import OUTSIDE_DOMAIN
 
 # With stress_diffusion_region = "interior", a particle takes the stress diffusion only where
 # its kernel is whole: no ghost within 2h and Σ_j W_ij V_j (itself included) at least this,
@@ -208,7 +207,7 @@ class SoilPhase:
         ``stress_diffusion_region = "interior"`` only where the kernel is whole)
         (``_soil_pair``). The ghosts (no slip, with their interpolated stress) enter the
         continuity, momentum, viscosity and velocity gradient, and push soil that has come
-        closer to the face than its standoff (``soil_wall_repulsion``, Monaghan 1994)
+        closer to the face than its standoff (``soil_wall_repulsion``, a bounded soft-sphere force)
         (``_ghost_pair``). Then the Drucker–Prager stress rate with the Jaumann terms
         (E14–E20, physics.soil.stress_rate) plus the diffusion."""
         sp = self.particles
@@ -288,7 +287,7 @@ class SoilPhase:
     @ti.func
     def _ghost_pair(self, me: ti.template(), g, x_ig, r2, sums: ti.template()):
         """Ghost g's share of i's rates, with its interpolated stress and no-slip velocity,
-        and the wall's repulsion if on (Monaghan 1994)."""
+        and the wall's bounded repulsion if on."""
         prm = self.params[None]
         walls = self.walls.particles
         grad_w = self.nbr.grad_w(x_ig, ti.sqrt(r2))
@@ -351,7 +350,7 @@ class SoilPhase:
                 and self.checks.finite(sigma[0, 1]) and self.checks.finite(sigma_zz)
             code = self.checks.failure_code(x, v, sp.rho[i], prm.p_wave_speed, finite)
             if ti.static(self.outflow):
-                if code == OUTSIDE_DOMAIN:       # thrown out of the domain: removed
+                if self.checks.left(code):       # out of the domain or the tank: removed
                     sp.kind[i] = ParticleSet.DEAD
                     ti.atomic_add(self.removed[None], 1)
                     code = 0

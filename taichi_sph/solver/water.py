@@ -19,7 +19,6 @@ from ..core.kernels import GRADIENT_PEAK
 from ..core.particles import ParticleSet
 from ..physics import boundary, fluid, renormalisation, shifting
 from ..scene.build import BUFFER
-from .checks import OUTSIDE_DOMAIN
 
 HOLD_OFF_FACE = 0.4    # Δx: how far off a wall's face its tension may hold a particle
 
@@ -459,7 +458,7 @@ class WaterPhase:
                 wp.rho[i] = rho_half + 0.5 * dt * drho
                 code = self.checks.failure_code(x, v, wp.rho[i], prm.c0, True)
                 if ti.static(self.has_outflow):
-                    if code == OUTSIDE_DOMAIN:   # left the domain: removed, its slot freed
+                    if self.checks.left(code):   # left the domain or the tank: slot freed
                         wp.kind[i] = ParticleSet.DEAD
                         ti.atomic_add(self.removed[None], 1)
                         code = 0

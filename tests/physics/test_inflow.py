@@ -53,3 +53,31 @@ def test_an_inflow_with_no_slot_left_stops_the_run_saying_so(tmp_path):
     with pytest.raises(InstabilityError, match="no free particle slot.*run.max_particles"):
         run_case(cfg, tmp_path / "run", progress=False)
     assert list((tmp_path / "run" / "frames").glob("*_unstable.npz"))
+
+
+def _thrown_over_the_wall(outflow: bool):
+    """A block of water 4 cm above the 5 cm walls of a 20 cm tank, thrown at 2 m/s towards
+    the right wall, over which it passes; the domain reaches well past the wall."""
+    return config_from_dict({
+        "case": {"name": "spill"}, "run": {"end_time": 0.25, "output_interval": 0.05},
+        "numerics": {"dx": 0.005},
+        "materials": {"water": {"density": 1000.0, "dynamic_viscosity": 1e-3}},
+        "domain": {"min": [-0.05, -0.05], "max": [0.5, 0.3], "outflow": outflow},
+        "tank": {"min": [0.0, 0.0], "max": [0.2, 0.05]},
+        "bodies": [{"name": "blob", "phase": "water", "min": [0.12, 0.09], "max": [0.16, 0.12],
+                    "velocity": [2.0, 0.0], "hydrostatic": False}]})
+
+
+def test_water_over_an_open_tanks_wall_stops_the_run_or_leaves_through_the_outflow(tmp_path):
+    """A dummy wall holds water on its inner side only: water that passes over a side
+    wall's top stops the run, naming the keys that let it go (a taller tank or
+    domain.outflow); with domain.outflow it is removed as it passes, and the count adds up.
+    The block starts 4-7 cm above the wall's top and reaches it at about 0.05 s."""
+    from taichi_sph.solver.simulation import InstabilityError
+    with pytest.raises(InstabilityError, match="over a side wall.*tank.max.*domain.outflow") as e:
+        run_case(_thrown_over_the_wall(False), tmp_path / "stop", progress=False)
+    assert e.value.position[0] > 0.2 and e.value.position[1] > 0.05
+    run_case(_thrown_over_the_wall(True), tmp_path / "go", progress=False)
+    s = read_csv(tmp_path / "go" / "series.csv")
+    assert s["n_water"][0] == 48 and s["removed_water"][-1] == 48
+    assert np.array_equal(s["n_water"], 48 - s["removed_water"])

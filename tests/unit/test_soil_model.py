@@ -217,10 +217,10 @@ def test_soil_constants_follow_e15_e16_and_e27():
 
 
 def test_the_repulsive_wall_force_acts_only_inside_the_standoff(taichi_cpu_f64):
-    """physics.boundary.repulsive_wall_acceleration (Monaghan 1994): nothing at or beyond
-    r0 (a grain at its natural standoff from the face, one spacing from the nearest ghost,
-    feels nothing), a push straight away from the ghost inside it, growing as the grain
-    comes closer."""
+    """physics.boundary.repulsive_wall_acceleration: nothing at or beyond r0 (a grain at
+    its natural standoff from the face, one spacing from the nearest ghost, feels
+    nothing), a push straight away from the ghost inside it, (D/r0)(1 - r/r0)², growing as
+    the grain comes closer and never past D/r0, even on the ghost itself."""
     ti = taichi_cpu_f64
     from taichi_sph.physics import boundary
 
@@ -232,14 +232,15 @@ def test_the_repulsive_wall_force_acts_only_inside_the_standoff(taichi_cpu_f64):
         out[None] = boundary.repulsive_wall_acceleration(v, v.norm_sqr(), 0.01, 30.0)
 
     readings = {}
-    for r in (0.012, 0.01, 0.009, 0.008, 0.007):
+    for r in (0.012, 0.01, 0.009, 0.008, 0.005, 1e-6, 0.0):
         push(0.6 * r, 0.8 * r)
         readings[r] = out[None].to_numpy()
     assert np.all(readings[0.012] == 0.0) and np.allclose(readings[0.01], 0.0, atol=1e-9)
-    for r in (0.009, 0.008, 0.007):
+    assert np.all(readings[0.0] == 0.0)                          # on the ghost: finite
+    for r in (0.009, 0.008, 0.005, 1e-6):
         a = readings[r]
         assert np.allclose(a / np.linalg.norm(a), [0.6, 0.8])      # away from the ghost
-        q = 0.01 / r
-        assert np.linalg.norm(a) == pytest.approx(30.0 * (q ** 12 - q ** 4) / r)
-    assert np.linalg.norm(readings[0.007]) > np.linalg.norm(readings[0.008]) \
+        assert np.linalg.norm(a) == pytest.approx(30.0 / 0.01 * (1 - r / 0.01) ** 2)
+    assert np.linalg.norm(readings[1e-6]) < 30.0 / 0.01 < np.inf
+    assert np.linalg.norm(readings[0.005]) > np.linalg.norm(readings[0.008]) \
         > np.linalg.norm(readings[0.009])
