@@ -194,7 +194,7 @@ def past_walls(cfg, run_dir: Path) -> float:
 def drift(cfg, run_dir: Path) -> list[dict]:
     """Per frame of a still scene: each phase's largest and mean displacement from its start
     over Δx, and for still water the layers' pressure error (validation.hydrostatic)."""
-    from taichi_sph.validation.cases import _soil_top, layer_pressure_errors, phase_codes
+    from taichi_sph.validation.cases import layer_pressure_errors, phase_codes, soil_top
     from taichi_sph.validation.interfaces import SOIL as SOIL_CODE, WATER
     dx, g = cfg.numerics.dx, math.hypot(*cfg.numerics.gravity)
     frames = sorted((run_dir / "frames").glob("frame_*.npz"))
@@ -216,7 +216,7 @@ def drift(cfg, run_dir: Path) -> list[dict]:
         hc = cfg.validation.hydrostatic
         if hc is not None and p is not None:
             water = phase == WATER
-            bottom = _soil_top(cfg) if _soil_top(cfg) is not None else cfg.tank.min[1]
+            bottom = soil_top(cfg) if soil_top(cfg) is not None else cfg.tank.min[1]
             row.update(layer_pressure_errors(x[water], p[water], bottom, hc.depth, dx,
                                              hc.skip_top_layers, cfg.materials.water.density, g))
         rows.append(row)

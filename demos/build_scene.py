@@ -14,6 +14,7 @@ from pathlib import Path
 
 from taichi_sph.config import config_from_dict
 from taichi_sph.driver import run_case
+from taichi_sph.render import LiveVideo
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,7 +44,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     cfg = config_from_dict(scene(args.dx, args.step, args.end), source="demos/build_scene.py")
-    result = run_case(cfg, args.out, video=True, overwrite=True)   # the demo's own folder
+    result = run_case(cfg, args.out, video=LiveVideo, overwrite=True)   # the demo's own folder
     s = result.summary
     print(f"{s['counts']['water']} water and {s['counts']['walls']} wall particles, "
           f"{s['steps']} steps in {s['wall_time_s']['total']:.1f} s")

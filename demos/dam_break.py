@@ -14,6 +14,7 @@ from pathlib import Path
 
 from taichi_sph.config import load_config
 from taichi_sph.driver import run_case
+from taichi_sph.render import LiveVideo
 from taichi_sph.validation.cases import write_plots
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,7 +34,7 @@ def main(argv=None):
     if args.end is not None:
         overrides.append(f"run.end_time={args.end!r}")
     cfg = load_config(ROOT / "configs" / "dam_break.toml", overrides)
-    result = run_case(cfg, args.out, video=True, overwrite=True)   # the demo's own folder
+    result = run_case(cfg, args.out, video=LiveVideo, overwrite=True)   # the demo's own folder
     s = result.summary
     p1 = s["metrics"]["probes"]["P1"]
     print(f"P1 plateau {p1['sim']['plateau_mean']:.3f} (experiment {p1['ref']['plateau_mean']:.3f}), "

@@ -219,7 +219,11 @@ def _command(args) -> int:
     from .driver import Terminated, run_case
     from .solver.simulation import InstabilityError
     try:
-        result = run_case(cfg, out, progress=not args.quiet, video=args.video,
+        video = None
+        if args.video:
+            from .render import LiveVideo
+            video = LiveVideo
+        result = run_case(cfg, out, progress=not args.quiet, video=video,
                           overwrite=args.overwrite)
     except (BackendError, ConfigError) as err:
         print(f"taichi-sph: {err}", file=sys.stderr)

@@ -1,10 +1,13 @@
-"""Scene configs: the schema (frozen dataclasses) and its strict TOML loader.
+"""Scene configs: the schema (frozen dataclasses), its strict TOML loader and the checks
+of a config's meaning, and the shapes a config describes.
 
-Neither imports taichi: configs are read and checked before any kernel compiles.
+None of it imports taichi: configs are read and checked before any kernel compiles.
 """
-from .loader import (ConfigError, apply_overrides, config_from_dict, config_to_dict,
-                     load_config, tank_wall_boxes, wall_layers)
+from .errors import ConfigError
+from .geometry import tank_wall_boxes, wall_layers
+from .loader import config_from_dict, load_config
+from .parse import apply_overrides, config_to_dict, parse_override, raw_config
 from .schema import SceneConfig
 
 __all__ = ["ConfigError", "SceneConfig", "load_config", "config_from_dict", "config_to_dict",
-           "apply_overrides", "tank_wall_boxes", "wall_layers"]
+           "apply_overrides", "parse_override", "raw_config", "tank_wall_boxes", "wall_layers"]

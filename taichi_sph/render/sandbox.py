@@ -110,8 +110,8 @@ class Sandbox:
     def _snapshot(self) -> Snapshot:
         """What is drawn: every phase of the scene (and a lifted gate where it is), as a
         frame of the run holds them."""
-        from ..driver import _frame, _states
-        phase, arrays = _frame(_states(self.sim, self.phases), self.sim)
+        from ..driver import frame_of, phase_states
+        phase, arrays = frame_of(phase_states(self.sim, self.phases), self.sim)
         return Snapshot.from_arrays(self.sim.time, phase, arrays)
 
     def toggle_pause(self) -> None:

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.schema import PHASE_CODE
 from ..io.run_folder import RunFolderError, read_frame
-from ..validation.interfaces import SOIL, WATER
 
-PHASE_CODES = {"water": WATER, "soil": SOIL, "sediment": SOIL}
+PHASE_CODES = {**PHASE_CODE, "sediment": PHASE_CODE["soil"]}
 
 
 @dataclass

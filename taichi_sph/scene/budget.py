@@ -12,15 +12,14 @@ particle besides (the scene's float64 arrays, a frame's copy, its npz and VTK bu
 """
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
-from ..config.loader import ConfigError, inflow_layers, wall_boxes
+from ..config.errors import ConfigError
+from ..config.geometry import MAX_INDEX, check_counts, particle_counts  # noqa: F401 (re-exported)
+from ..config.geometry import shown_counts as _shown
+from ..config.geometry import sizing_key as _sizing_key
 from ..config.schema import SceneConfig
-from . import derived
-from .build import layers_entered
-from .lattice import lattice_counts
 
 MiB, GiB = 2.0 ** 20, 2.0 ** 30
 BASELINE_BYTES = 150 * MiB          # Python, numpy and the Taichi runtime, no particle yet
@@ -29,38 +28,7 @@ F64_BASELINE_BYTES = 25 * MiB       # more, for the kernels compiled in f64
 FIELD_VALUES = {"water": 34, "soil": 58, "walls": 16}
 HOST_BYTES = {"water": 424, "soil": 1568, "walls": 236}
 CELL_BYTES = 4 * 4                  # count and start, per particle kind with a cell list
-MAX_INDEX = 2 ** 31 - 1             # the solver's fields are indexed by 32-bit integers
 DEFAULT_SHARE = 0.8                 # of this machine's memory, with run.max_memory_GiB = 0
-
-
-def lattice_count(lo, hi, dx: float) -> float:
-    """How many points scene.lattice.fill_box puts in [lo, hi] at spacing dx, as a float
-    (inf where it would overflow), without making them."""
-    return math.prod(lattice_counts([hi[a] - lo[a] for a in range(2)], dx))
-
-
-def particle_counts(cfg: SceneConfig) -> dict[str, float]:
-    """Slots of each kind the run allocates (water: bodies, inflow buffers and all they
-    inject by the end, or run.max_particles; soil; wall ghosts) and the grid's cells."""
-    dx = cfg.numerics.dx
-    water = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "water")
-    soil = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "soil")
-    for f in cfg.inflows:                 # the buffer, and all it lets in by the end
-        across = lattice_counts((f.width,), dx)[0]
-        water += across * (inflow_layers(cfg, f) + layers_entered(f.speed, cfg.run.end_time, dx))
-    if cfg.run.max_particles:
-        water = max(water, float(cfg.run.max_particles))
-    walls = sum(lattice_count(lo, hi, dx) for _, lo, hi in wall_boxes(cfg))
-    support = 2.0 * derived.smoothing_length(cfg)
-    lo, hi = list(cfg.domain.min), list(cfg.domain.max)
-    for _, b_lo, b_hi in wall_boxes(cfg):
-        lo = [min(lo[a], b_lo[a]) for a in range(2)]
-        hi = [max(hi[a], b_hi[a]) for a in range(2)]
-    cells = 1.0
-    for a in range(2):
-        per_axis = (hi[a] - lo[a]) / support
-        cells *= max(1.0, math.ceil(per_axis)) if math.isfinite(per_axis) else math.inf
-    return {"water": water, "soil": soil, "walls": walls, "cells": cells}
 
 
 def estimate_bytes(cfg: SceneConfig, counts: dict[str, float]) -> float:
@@ -117,31 +85,6 @@ def _limit(cfg: SceneConfig) -> tuple[float | None, str]:
         return None, "no limit: this machine's memory is unknown"
     return DEFAULT_SHARE * machine, (f"{DEFAULT_SHARE:.0%} of this machine's "
                                      f"{machine / GiB:.1f} GiB (run.max_memory_GiB = 0)")
-
-
-def _sizing_key(cfg: SceneConfig, counts: dict[str, float]) -> tuple[str, object]:
-    """The key a user would change to make the scene smaller."""
-    if cfg.run.max_particles and counts["water"] == cfg.run.max_particles:
-        return "run.max_particles", cfg.run.max_particles
-    return "numerics.dx", cfg.numerics.dx
-
-
-def _shown(counts: dict[str, float]) -> str:
-    return ", ".join(f"{k} {v:.3g}" for k, v in counts.items())
-
-
-def check_counts(cfg: SceneConfig, source: str | None = None) -> dict[str, float]:
-    """The scene's counts, refused (ConfigError naming the key that sets them) when one is
-    not finite or passes the solver's 32-bit indices: the same on every machine, so the
-    config loader asks it (config.loader.check_meaning)."""
-    counts = particle_counts(cfg)
-    worst = max(counts.values())
-    if not math.isfinite(worst) or worst > MAX_INDEX:
-        key, value = _sizing_key(cfg, counts)
-        raise ConfigError(key, value, f"a scene of at most {MAX_INDEX} particles of a kind and "
-                          f"as many cells (the solver's 32-bit indices); this one has "
-                          f"{_shown(counts)}", source)
-    return counts
 
 
 def check(cfg: SceneConfig, source: str | None = None) -> Need:

@@ -9,14 +9,14 @@ plus the pressure of any water standing on it, in every direction.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
-from ..config.loader import (ConfigError, face_into_wall, inflow_frame, inflow_layers,
-                             wall_boxes)
+from ..config.errors import ConfigError
+from ..config.geometry import (face_into_wall, inflow_frame, inflow_layers,  # noqa: F401
+                               layers_entered, wall_boxes)
 from ..config.schema import SceneConfig
 from . import derived
 from .lattice import fill_box, lattice_counts
@@ -62,13 +62,6 @@ class Inflow:
     def injected_by(self, t: float, dx: float) -> int:
         """At most how many particles it has added by time t (a layer per Δx/U)."""
         return self.per_layer * int(layers_entered(self.speed, t, dx))
-
-
-def layers_entered(speed: float, t: float, dx: float) -> float:
-    """Layers an inflow at ``speed`` has let in by time t, one per Δx/U (inf where that
-    overflows: scene.budget counts scenes too large to make)."""
-    layers = speed * t / dx
-    return math.floor(layers) + 1.0 if math.isfinite(layers) else math.inf
 
 
 @dataclass
@@ -138,6 +131,16 @@ class Scene:
         return {"water": self.water.count if self.water is not None else 0,
                 "soil": self.soil.count if self.soil is not None else 0,
                 "walls": int(self.wall_x.shape[0])}
+
+    def grid_bounds(self) -> tuple[list[float], list[float]]:
+        """The corners of the region the neighbour grid covers: the domain, and the ghost
+        boxes, which may reach past it (a gate's up to where its lift ends)."""
+        lo, hi = list(self.cfg.domain.min), list(self.cfg.domain.max)
+        for k, (_, b_lo, b_hi) in enumerate(self.solid_boxes):
+            rise = self.wall_lifts[k][1]
+            lo = [min(lo[a], b_lo[a]) for a in range(2)]
+            hi = [max(hi[0], b_hi[0]), max(hi[1], b_hi[1] + rise)]
+        return lo, hi
 
 
 def _body_lattice(cfg: SceneConfig, index: int) -> tuple[np.ndarray, float]:

@@ -1,16 +1,10 @@
 """Regular lattices that tile rectangles with particles."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
-
-def lattice_counts(extents, dx: float) -> list[float]:
-    """Points along each of ``extents`` at spacing about Δx: round(extent/Δx), at least 1;
-    floats, inf where that overflows (scene.budget counts scenes too large to make)."""
-    return [max(1.0, float(round(e / dx))) if math.isfinite(e / dx) else math.inf
-            for e in extents]
+from ..config.geometry import lattice_counts  # noqa: F401 (the lattice's own count)
 
 
 def fill_box(lo, hi, dx: float) -> tuple[np.ndarray, float]:

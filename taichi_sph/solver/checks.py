@@ -7,6 +7,8 @@ then stops with the step, the time, the particle and the reason (``InstabilityEr
 import numpy as np
 import taichi as ti
 
+from ..config.schema import PHASES
+
 # Codes of the stability checks (the first that applies to a particle is reported; of
 # several failing particles, the lowest id).
 FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
@@ -19,7 +21,7 @@ FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
             6: "a particle over a side wall of the open tank, outside it: raise tank.max, "
                "or set domain.outflow = true to remove what spills"}
 NO_FAILURE = 2**31 - 1
-PHASE_NAMES = ("water", "soil")   # a failure's key: (id · 2 + phase) · 8 + code
+PHASE_NAMES = PHASES              # a failure's key: (id · 2 + PHASE_CODE) · 8 + code
 OUTSIDE_DOMAIN = 3
 SPILLED = 6          # over the open tank's side wall: removed with domain.outflow, as code 3
 
@@ -109,6 +111,15 @@ class Checks:
                 if code == 0 and not (lo[0] <= x[0] <= right and x[1] >= lo[1]):
                     code = SPILLED
         return code
+
+    @classmethod
+    def for_scene(cls, scene, real, walls=None):
+        """The checks of ``scene``: its domain, its walls' boxes (``walls``: GhostWalls,
+        whose gate's lift they follow), its tank if open."""
+        cfg = scene.cfg
+        tank = (cfg.tank.min, cfg.tank.max) if cfg.tank and not cfg.tank.lid else None
+        return cls(cfg.domain.min, cfg.domain.max, scene.solid_boxes, cfg.numerics.dx, real,
+                   walls.box_lift if walls is not None else None, tank)
 
     @ti.func
     def left(self, code):

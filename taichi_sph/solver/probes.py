@@ -68,6 +68,22 @@ class Probes:
     def reset(self) -> None:
         self.rows[None] = 0
 
+    def read(self, rows: int, last_time: float, failed_at: float | None):
+        """The block's first ``rows`` samples: their times (s) and each probe's reading,
+        (rows, probes) in Pa, in config order, a sensor of finite size the mean of its
+        points; a sample repeating the time before it (``last_time`` for the first: its
+        step did not run) is left out, as are those of a failed step (at ``failed_at``)."""
+        times = self.times.to_numpy()[:rows]
+        points = self.values.to_numpy()[:rows].astype(np.float64)
+        self.reset()
+        keep = times != np.concatenate([[last_time], times[:-1]])
+        if failed_at is not None:
+            keep &= times < failed_at
+        times, points = times[keep], points[keep]
+        sums = np.zeros((points.shape[0], len(self.names)))
+        np.add.at(sums.T, self.owner, points.T)
+        return times, sums / self.counts
+
     @ti.kernel
     def sample(self):
         """Every probe point's reading at the current time into the block's next row: the

@@ -56,12 +56,7 @@ class Simulation:
         cfg = scene.cfg
         self.scene, self.plan, self.real = scene, plan, real
         self.h, self.dx = scene.h, cfg.numerics.dx
-        grid_lo, grid_hi = list(cfg.domain.min), list(cfg.domain.max)
-        for k, (_, lo, hi) in enumerate(scene.solid_boxes):   # ghosts may reach past the
-            rise = scene.wall_lifts[k][1]                      # domain, a gate above it
-            grid_lo = [min(grid_lo[a], lo[a]) for a in range(2)]
-            grid_hi = [max(grid_hi[0], hi[0]), max(grid_hi[1], hi[1] + rise)]
-        self.grid = Grid(grid_lo, grid_hi, SUPPORT * scene.h, CELLS_PER_SUPPORT)
+        self.grid = Grid(*scene.grid_bounds(), SUPPORT * scene.h, CELLS_PER_SUPPORT)
         self.nbr = Neighbourhood(self.grid, cfg.numerics.kernel, scene.h)
         self.lifted_walls = plan.lifted_walls        # a gate rises: its ghosts move
         self.has_water, self.has_soil, self.has_walls = (plan.has_water, plan.has_soil,
@@ -75,10 +70,7 @@ class Simulation:
 
         self.walls = (GhostWalls(scene, plan, self.grid, real, deterministic)
                       if plan.has_walls else None)
-        open_tank = (cfg.tank.min, cfg.tank.max) if cfg.tank and not cfg.tank.lid else None
-        self.checks = Checks(cfg.domain.min, cfg.domain.max, scene.solid_boxes, self.dx, real,
-                             self.walls.box_lift if self.walls is not None else None,
-                             open_tank)
+        self.checks = Checks.for_scene(scene, real, self.walls)
         self.clock = Clock(real, self.checks, self.params, scene.h)
         parts = (self.nbr, self.params, self.clock, self.checks, self.walls, real,
                  deterministic)
@@ -273,20 +265,10 @@ class Simulation:
         its points. A sample taken after a step that did not run (its gate closed: the
         batch went past a stop) repeats the time before it and is left out, as is the
         sample of a step that failed."""
-        rows, self.probe_rows = self.probe_rows, 0
-        times = self.probes.times.to_numpy()[:rows]
-        points = self.probes.values.to_numpy()[:rows].astype(np.float64)
-        self.probes.reset()
-        before = np.concatenate([[self.last_probe_time], times[:-1]])
-        keep = times != before
-        if self.failed_at is not None:
-            keep &= times < self.failed_at
+        rows, self.probe_rows, last = self.probe_rows, 0, self.last_probe_time
         if rows:
-            self.last_probe_time = float(times[-1])
-        times, points = times[keep], points[keep]
-        sums = np.zeros((points.shape[0], len(self.probe_names)))
-        np.add.at(sums.T, self.probes.owner, points.T)
-        return times, sums / self.probes.counts
+            self.last_probe_time = float(self.probes.times[rows - 1])
+        return self.probes.read(rows, last, self.failed_at)
 
     def counters(self) -> dict[str, int]:
         """With inflows or outflow: the water injected and removed so far, and the soil

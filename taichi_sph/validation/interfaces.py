@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-WATER, SOIL = 0, 1          # phase codes of a frame's particles
+from ..config.schema import PHASE_CODE
+
+WATER, SOIL = PHASE_CODE["water"], PHASE_CODE["soil"]     # a frame's phase codes
 
 # The largest vertical gap, in Δx, a scan of a body that has flowed climbs over (the default
 # 2Δx suits a body at rest). A collapsed granular mass or a surge settles as a sheared,

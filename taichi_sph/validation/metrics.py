@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..config.schema import RMSE_INTERVAL_T  # noqa: F401 (the metrics' default)
+
 
 def _series(t: ArrayLike, y: ArrayLike, name: str) -> tuple[np.ndarray, np.ndarray]:
     """Two equally long, finite 1-D float arrays, or ValueError naming the series."""
@@ -149,9 +151,6 @@ def running_mean(t: ArrayLike, y: ArrayLike, width: float) -> np.ndarray:
     return np.where(span > 0, area / np.where(span > 0, span, 1.0), y_arr)
 
 
-# T range of the pointwise RMSE against Buchner's record: from before the impact (T = 2.48)
-# to the end of the second impact's peak (T ≈ 6).
-RMSE_INTERVAL_T = (2.0, 6.5)
 
 
 def compare_pressure(

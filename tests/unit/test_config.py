@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taichi_sph.config.loader import (ConfigError, apply_overrides, config_from_dict,
-                                      config_to_dict, load_config, parse_override)
+from taichi_sph.config import (ConfigError, apply_overrides, config_from_dict, config_to_dict,
+                               load_config, parse_override)
 from taichi_sph.config.schema import SceneConfig
 from taichi_sph.io.toml_writer import dumps
 
@@ -663,7 +663,7 @@ GATE_AND_SKELETON_BAD_INPUTS = [
                          GATE_AND_SKELETON_BAD_INPUTS,
                          ids=[row[2] + " " + row[3] for row in GATE_AND_SKELETON_BAD_INPUTS])
 def test_gate_and_skeleton_keys_are_checked(config, override, key, shown, phrase):
-    from taichi_sph.config.loader import raw_config      # the raw dict, its base merged in
+    from taichi_sph.config import raw_config      # the raw dict, its base merged in
 
     raw = raw_config(REPO / "configs" / config)
     apply_overrides(raw, [override])
@@ -688,7 +688,7 @@ INFLOW_BAD_INPUTS = [
 @pytest.mark.parametrize("override, key, shown, phrase", INFLOW_BAD_INPUTS,
                          ids=[row[1] for row in INFLOW_BAD_INPUTS])
 def test_inflow_keys_are_checked(override, key, shown, phrase):
-    from taichi_sph.config.loader import raw_config
+    from taichi_sph.config import raw_config
 
     raw = raw_config(REPO / "configs" / "jet_vertical.toml")
     apply_overrides(raw, [override])

@@ -30,7 +30,7 @@ def test_a_scene_above_the_memory_limit_is_refused_before_its_particles_are_made
                                                                                  monkeypatch):
     def never(cfg):
         raise AssertionError("the scene was built")
-    monkeypatch.setattr("taichi_sph.driver.build_scene", never)
+    monkeypatch.setattr("taichi_sph.driver.case.build_scene", never)
     cfg = load_config(config, ["run.max_memory_GiB=0.01"])
     with pytest.raises(ConfigError) as info:
         describe(cfg, source=config.name)

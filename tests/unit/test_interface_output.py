@@ -106,7 +106,7 @@ def test_profile_rmse_skips_gaps_and_ends():
 
 
 def test_a_reference_at_a_time_not_written_is_refused():
-    from taichi_sph.config.loader import ConfigError
+    from taichi_sph.config import ConfigError
     with pytest.raises(ConfigError, match=r"validation.interfaces.references\[0\].time = 0.3.*"
                                           r"one of validation.interfaces.times"):
         load_config("configs/erodible_dam_break.toml", [

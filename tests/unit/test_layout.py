@@ -1,5 +1,7 @@
 """The import rules that keep the rooms apart (STYLE.md): config and scene never import
-taichi, physics holds no fields or kernels, the solver never imports io or render."""
+taichi, physics holds no fields or kernels, the solver never imports io or render, no layer
+imports one above it or another package's private names, and modules and functions stay
+small enough to read."""
 import ast
 from pathlib import Path
 
@@ -74,3 +76,84 @@ def test_the_solver_passes_are_found():
     names = {f.name for _, f in _solver_passes()}
     assert {"ghosts_from_water", "rates", "leapfrog", "ghosts_from_soil", "lift",
             "advance"} <= names
+
+
+# The layers, lowest first: a module may import its own package and the layers below it,
+# never one above (the arrows run config → scene → solver → validation → driver → render →
+# cli). io (files: the run folder, TOML, VTK, progress, where the reference data are) and
+# the solver's core and physics import nothing of the package above them, so every layer
+# may use them. validation sits below the driver, which evaluates a finished run; render
+# above it, since the sandbox steps a simulation; the driver is handed the live video
+# (``run_case(video=render.LiveVideo)``) instead of importing it.
+LAYERS = {"io": 0, "core": 0, "physics": 1, "config": 1, "scene": 2, "solver": 3,
+          "diagnostics": 3, "validation": 4, "driver": 5, "render": 6, "cli": 7,
+          "__main__": 7, "__init__": 7}
+
+
+def _package_of(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def _imported_packages(path: Path):
+    """(package, names imported from it, line) for each import of taichi_sph in ``path``."""
+    rel = path.relative_to(PACKAGE).with_suffix("")
+    here = ["taichi_sph", *rel.parts]
+    if path.name == "__init__.py":
+        here = here[:-1] + ["__init__"]
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[:len(here) - node.level]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            targets = [module] if node.module or not node.level else \
+                [f"{module}.{a.name}" for a in node.names]
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            targets, names = [a.name for a in node.names], []
+        else:
+            continue
+        for target in targets:
+            parts = target.split(".")
+            if parts[0] == "taichi_sph" and len(parts) > 1:
+                known = (PACKAGE / parts[1]).is_dir() or (PACKAGE / f"{parts[1]}.py").is_file()
+                yield (parts[1] if known else "__init__"), names, node.lineno
+
+
+MODULES = sorted(PACKAGE.rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_module_imports_a_layer_above_its_own(path):
+    mine = _package_of(path)
+    assert mine in LAYERS, f"{mine}: a package with no layer in LAYERS"
+    for package, _, line in _imported_packages(path):
+        if package == mine or package == "__init__":
+            continue
+        assert package in LAYERS, f"line {line}: taichi_sph.{package} has no layer"
+        assert LAYERS[package] <= LAYERS[mine], (
+            f"line {line}: {mine} (layer {LAYERS[mine]}) imports {package} (layer "
+            f"{LAYERS[package]}), a layer above it")
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_module_reaches_into_another_packages_private_names(path):
+    mine = _package_of(path)
+    for package, names, line in _imported_packages(path):
+        if package != mine:
+            private = [n for n in names if n.startswith("_") and not n.endswith("__")]
+            assert not private, f"line {line}: {private} of taichi_sph.{package}"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_modules_and_functions_stay_small_enough_to_read(path):
+    """At most 500 lines a module (the Simulation's at most 300), 80 a function."""
+    source = path.read_text(encoding="utf-8")
+    limit = 300 if path.name == "simulation.py" else 500
+    assert source.count("\n") <= limit, f"{source.count(chr(10))} lines"
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            length = node.end_lineno - node.lineno + 1
+            assert length <= 80, f"{node.name}: {length} lines"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from taichi_sph.config import load_config
-from taichi_sph.config.loader import face_into_wall
+from taichi_sph.config.geometry import face_into_wall
 from taichi_sph.scene import build_scene
 from taichi_sph.scene.build import wall_face
 

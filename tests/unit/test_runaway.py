@@ -1,4 +1,4 @@
-"""The driver's runaway check (driver._Runaway): a blow-up that trips no particle check
+"""The driver's runaway check (driver.runaway.Runaway): a blow-up that trips no particle check
 still stops the run, as an InstabilityError naming the fastest particle."""
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from taichi_sph.config import load_config
-from taichi_sph.driver import _Runaway
+from taichi_sph.driver.runaway import Runaway
 from taichi_sph.solver.simulation import InstabilityError
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -23,7 +23,7 @@ def _states(speeds):
 
 def test_energy_rising_past_its_bound_stops_the_run_at_the_fastest_particle():
     cfg = load_config(CONFIGS / "dam_break.toml", [])
-    check = _Runaway(cfg, SIM)
+    check = Runaway(cfg, SIM)
     check.check(100.0, _states([0.0, 0.0, 0.0]))                  # E0
     check.check(99.0, _states([1.0, 3.0, 2.0]))                   # falling: fine
     check.check(104.9, _states([1.0, 3.0, 2.0]))                  # within 5%: fine
@@ -35,14 +35,14 @@ def test_energy_rising_past_its_bound_stops_the_run_at_the_fastest_particle():
 
 def test_the_energy_check_can_be_turned_off():
     cfg = load_config(CONFIGS / "dam_break.toml", ["run.max_energy_rise=0"])
-    check = _Runaway(cfg, SIM)
+    check = Runaway(cfg, SIM)
     check.check(100.0, _states([0.0]))
     check.check(1000.0, _states([1.0]))
 
 
 def test_with_an_inflow_a_particle_far_faster_than_the_jet_stops_the_run():
     cfg = load_config(CONFIGS / "jet_vertical.toml", [])
-    check = _Runaway(cfg, SIM)
+    check = Runaway(cfg, SIM)
     limit = check.speed_limit                   # 2 (10 m/s + free fall over the domain)
     assert 20.0 < limit < 30.0
     check.check(1.0, _states([10.0]))

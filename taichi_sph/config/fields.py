@@ -1,0 +1,62 @@
+"""The values a config's keys may take: the registries of names (each a ``Literal``, so
+that a typo is caught before any kernel compiles), the constants several layers share, and
+``doc``, the field that carries a key's documentation. Neither taichi nor numpy."""
+from __future__ import annotations
+
+from dataclasses import field
+from typing import Literal, get_args
+
+# Registries of names a key may take. The solver maps each name to its
+# implementation; the schema only needs the spelling so that a typo is caught
+# before any kernel compiles.
+Kernel = Literal["wendland_c2", "cubic_spline"]
+DensityDiffusion = Literal["none", "molteni2009", "fourtakas2019"]
+LaminarViscosity = Literal["none", "newtonian_stress", "morris1997"]
+Arch = Literal["cpu", "cuda", "vulkan", "auto"]
+Precision = Literal["f32", "f64"]
+Phase = Literal["water", "soil"]
+WaterWall = Literal["mirror_ghosts", "adami2012"]
+GhostSampling = Literal["ghost_position", "mirror_point"]
+WallNormal = Literal["kernel_gradient", "geometric"]
+WallGradient = Literal["kernel", "capped"]
+WallTension = Literal["push_only", "hold_off_face"]
+ParticleShifting = Literal["none", "sun2017"]
+WallContinuity = Literal["standard", "renormalised"]
+ProbeQuantity = Literal["pressure", "wall_force", "soil_vertical_stress"]
+StressDiffusion = Literal["none", "feng2021"]
+StressDiffusionRegion = Literal["interior", "everywhere"]
+InterfaceStress = Literal["both", "water_pressure"]
+InterfaceName = Literal["z1", "z2", "z3"]
+AtRestRatio = Literal["jaky", "elastic"]
+SoilSkeleton = Literal["deformable", "rigid_porous"]
+ProbeInterpolation = Literal["shepard", "linear"]
+RenderBackend = Literal["auto", "ggui", "headless"]
+ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
+Colormap = Literal["viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm",
+                   "RdBu_r", "Blues", "jet"]
+
+# The [validation] tables that read a run's frames (so need run.output_interval > 0);
+# validation.cases.FRAME_CHECKS evaluates them, in this order.
+FRAME_CHECKS = ("hydrostatic", "geostatic", "soil_collapse", "interfaces", "darcy", "scour")
+
+KERNELS = get_args(Kernel)
+PHASES = get_args(Phase)
+# The integer code of each phase, where particles of both are stored together (a frame's
+# ``phase``, a failure's key): 0 water, 1 soil.
+PHASE_CODE = {p: k for k, p in enumerate(PHASES)}
+
+# T range of the pointwise RMSE against Buchner's record: from before the impact (T = 2.48)
+# to the end of the second impact's peak (T ≈ 6); validation.metrics scores it.
+RMSE_INTERVAL_T = (2.0, 6.5)
+
+Vec2 = tuple[float, float]
+
+
+def doc(text: str, default=None, *, required: bool = False, factory=None):
+    """A dataclass field carrying its documentation (shown by error messages)."""
+    meta = {"doc": text}
+    if required:
+        return field(metadata=meta)
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)

@@ -1,0 +1,165 @@
+"""The shapes a config describes, from its keys alone (no particle is made): the ghost
+boxes behind the tank's faces and the [[walls]], an inflow's frame and buffer, the wall
+behind a probe's face, and how many particles and cells a scene will hold. The config's
+checks and the scene's builder both read them."""
+from __future__ import annotations
+
+import math
+
+from .errors import ConfigError
+from .schema import SceneConfig
+
+MAX_INDEX = 2 ** 31 - 1             # the solver's fields are indexed by 32-bit integers
+
+
+def box_ok(lo, hi) -> bool:
+    return lo[0] < hi[0] and lo[1] < hi[1]
+
+
+def inside(lo, hi, outer_lo, outer_hi, tol=1e-12) -> bool:
+    return all(outer_lo[k] - tol <= lo[k] and hi[k] <= outer_hi[k] + tol for k in range(2))
+
+
+def overlap(a_lo, a_hi, b_lo, b_hi, tol=1e-12) -> bool:
+    return all(a_lo[k] < b_hi[k] - tol and b_lo[k] < a_hi[k] - tol for k in range(2))
+
+
+def wall_layers(cfg: SceneConfig) -> int:
+    """Ghost layers: as configured, or enough to fill the kernel support 2h."""
+    if cfg.tank is not None and cfg.tank.layers > 0:
+        return cfg.tank.layers
+    return math.ceil(2.0 * cfg.numerics.h_over_dx - 1e-9)
+
+
+def tank_wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
+    """The solid boxes (name, min, max) behind the tank's faces: floor, left, right, lid."""
+    if cfg.tank is None:
+        return []
+    t = cfg.tank
+    d = wall_layers(cfg) * cfg.numerics.dx
+    (x0, y0), (x1, y1) = t.min, t.max
+    boxes = [("tank.floor", (x0 - d, y0 - d), (x1 + d, y0)),
+             ("tank.left", (x0 - d, y0), (x0, y1)),
+             ("tank.right", (x1, y0), (x1 + d, y1))]
+    if t.lid:
+        boxes.append(("tank.lid", (x0 - d, y1), (x1 + d, y1 + d)))
+    return boxes
+
+
+def inflow_layers(cfg: SceneConfig, inflow) -> int:
+    """Lattice layers of an inflow's buffer: as configured, or enough to fill the support."""
+    return inflow.layers or math.ceil(2.0 * cfg.numerics.h_over_dx - 1e-9)
+
+
+def inflow_frame(inflow) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The jet's unit direction and the unit vector across it (the direction turned by 90°)."""
+    a = math.radians(inflow.angle)
+    return (math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a))
+
+
+def inflow_buffer_corners(cfg: SceneConfig, inflow) -> list[tuple[float, float]]:
+    """The four corners of an inflow's buffer: the exit's ends and those one buffer length
+    (layers · Δx) back along the jet."""
+    (dx_, dy_), (px, py) = inflow_frame(inflow)
+    back = inflow_layers(cfg, inflow) * cfg.numerics.dx
+    half = 0.5 * inflow.width
+    x0, y0 = inflow.position
+    return [(x0 + s * half * px - b * dx_, y0 + s * half * py - b * dy_)
+            for s in (-1, 1) for b in (0.0, back)]
+
+
+def wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
+    """Every solid box the scene fills with ghosts: the tank's, then the [[walls]]."""
+    return tank_wall_boxes(cfg) + [(f"walls.{w.name}", w.min, w.max) for w in cfg.walls]
+
+
+def face_into_wall(cfg: SceneConfig, probe) -> tuple[float, float] | None:
+    """The unit normal into the wall behind a probe's face (position to position +
+    extent), or None when the face does not lie on a wall's face: a quarter spacing to
+    one side of it must be solid and to the other side not, along all of it."""
+    length = math.hypot(*probe.extent)
+    t = (probe.extent[0] / length, probe.extent[1] / length)
+    boxes = wall_boxes(cfg)
+    step = 0.25 * cfg.numerics.dx
+
+    def solid(x, y):
+        return any(lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] for _, lo, hi in boxes)
+
+    points = [(probe.position[0] + probe.extent[0] * f, probe.position[1] + probe.extent[1] * f)
+              for f in (0.1, 0.5, 0.9)]
+    for n in ((t[1], -t[0]), (-t[1], t[0])):
+        if all(solid(x + step * n[0], y + step * n[1]) and not solid(x - step * n[0], y - step * n[1])
+               for x, y in points):
+            return n
+    return None
+
+
+# ---------------------------------------------------------------- counts
+def lattice_counts(extents, dx: float) -> list[float]:
+    """Points along each of ``extents`` at spacing about Δx: round(extent/Δx), at least 1;
+    floats, inf where that overflows (a scene too large to make is counted, then refused)."""
+    return [max(1.0, float(round(e / dx))) if math.isfinite(e / dx) else math.inf
+            for e in extents]
+
+
+def lattice_count(lo, hi, dx: float) -> float:
+    """How many points scene.lattice.fill_box puts in [lo, hi] at spacing dx, as a float
+    (inf where it would overflow), without making them."""
+    return math.prod(lattice_counts([hi[a] - lo[a] for a in range(2)], dx))
+
+
+def layers_entered(speed: float, t: float, dx: float) -> float:
+    """Layers an inflow at ``speed`` has let in by time t, one per Δx/U (inf where that
+    overflows)."""
+    layers = speed * t / dx
+    return math.floor(layers) + 1.0 if math.isfinite(layers) else math.inf
+
+
+def particle_counts(cfg: SceneConfig) -> dict[str, float]:
+    """Slots of each kind the run allocates (water: bodies, inflow buffers and all they
+    inject by the end, or run.max_particles; soil; wall ghosts) and the grid's cells (of
+    one support 2h = 2 h_over_dx Δx, over the domain and the ghost boxes)."""
+    dx = cfg.numerics.dx
+    water = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "water")
+    soil = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "soil")
+    for f in cfg.inflows:                 # the buffer, and all it lets in by the end
+        across = lattice_counts((f.width,), dx)[0]
+        water += across * (inflow_layers(cfg, f) + layers_entered(f.speed, cfg.run.end_time, dx))
+    if cfg.run.max_particles:
+        water = max(water, float(cfg.run.max_particles))
+    walls = sum(lattice_count(lo, hi, dx) for _, lo, hi in wall_boxes(cfg))
+    support = 2.0 * cfg.numerics.h_over_dx * dx
+    lo, hi = list(cfg.domain.min), list(cfg.domain.max)
+    for _, b_lo, b_hi in wall_boxes(cfg):
+        lo = [min(lo[a], b_lo[a]) for a in range(2)]
+        hi = [max(hi[a], b_hi[a]) for a in range(2)]
+    cells = 1.0
+    for a in range(2):
+        per_axis = (hi[a] - lo[a]) / support
+        cells *= max(1.0, math.ceil(per_axis)) if math.isfinite(per_axis) else math.inf
+    return {"water": water, "soil": soil, "walls": walls, "cells": cells}
+
+
+def sizing_key(cfg: SceneConfig, counts: dict[str, float]) -> tuple[str, object]:
+    """The key a user would change to make the scene smaller."""
+    if cfg.run.max_particles and counts["water"] == cfg.run.max_particles:
+        return "run.max_particles", cfg.run.max_particles
+    return "numerics.dx", cfg.numerics.dx
+
+
+def shown_counts(counts: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.3g}" for k, v in counts.items())
+
+
+def check_counts(cfg: SceneConfig, source: str | None = None) -> dict[str, float]:
+    """The scene's counts, refused (ConfigError naming the key that sets them) when one is
+    not finite or passes the solver's 32-bit indices: the same on every machine, so the
+    config's checks ask it (checks.check_meaning)."""
+    counts = particle_counts(cfg)
+    worst = max(counts.values())
+    if not math.isfinite(worst) or worst > MAX_INDEX:
+        key, value = sizing_key(cfg, counts)
+        raise ConfigError(key, value, f"a scene of at most {MAX_INDEX} particles of a kind and "
+                          f"as many cells (the solver's 32-bit indices); this one has "
+                          f"{shown_counts(counts)}", source)
+    return counts

@@ -1,0 +1,263 @@
+"""Reading scene configs: TOML files (with the configs they ``extend``) and ``--set``
+overrides into plain dicts, and those into the frozen dataclasses of ``schema``, every table
+and key matched against them: unknown keys (with the nearest valid spelling), missing
+required keys and wrong types are errors naming the key. And back: a config as TOML-ready
+data."""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..io.run_folder import RunFolderError, read_text
+from .errors import MISSING, ConfigError
+
+
+# ---------------------------------------------------------------- structure
+def _type_name(tp) -> str:
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is bool:
+        return "true or false"
+    if tp is str:
+        return "a string"
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            inner = args[0]
+            if dataclasses.is_dataclass(inner):
+                return "an array of tables"
+            return f"an array of {_type_name(inner)}s"
+        return f"an array of {len(args)} numbers"
+    if dataclasses.is_dataclass(tp):
+        return "a table"
+    return str(tp)
+
+
+def _convert(tp, value, key: str, source: str | None):
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        inner = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _convert(inner[0], value, key, source)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(key, value, "a table", source)
+        return from_dict(tp, value, key, source)
+    if origin is typing.Literal:
+        choices = typing.get_args(tp)
+        if value not in choices:
+            near = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ConfigError(key, value, _type_name(tp) + hint, source)
+        return value
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise ConfigError(key, value, _type_name(tp), source)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v, f"{key}[{i}]", source) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(key, value, _type_name(tp), source)
+        return tuple(_convert(a, v, f"{key}[{i}]", source) for i, (a, v) in enumerate(zip(args, value)))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(key, value, "a number", source)
+        if not math.isfinite(value):
+            raise ConfigError(key, value, "a finite number", source)
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, value, "an integer", source)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(key, value, "true or false", source)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, value, "a string", source)
+        return value
+    raise TypeError(f"schema type {tp!r} of {key} is not handled")  # a bug in schema.py
+
+
+def from_dict(cls, data: dict, prefix: str, source: str | None):
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name in data:
+        if name not in fields:
+            near = difflib.get_close_matches(name, list(fields), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            valid = ", ".join(fields)
+            raise ConfigError(_join(prefix, name), data[name],
+                              f"no such key (valid keys: {valid}){hint}", source)
+    kwargs = {}
+    for name, f in fields.items():
+        key = _join(prefix, name)
+        if name in data:
+            kwargs[name] = _convert(hints[name], data[name], key, source)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(key, MISSING, f"{_type_name(hints[name])}: {f.metadata['doc']}",
+                              source)
+    return cls(**kwargs)
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+# ---------------------------------------------------------------- overrides
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """Parse ``a.b.c=VALUE`` (``bodies[0].max`` is ``bodies.0.max``, as errors spell it);
+    VALUE is a TOML value, or a bare string if it is not one."""
+    if "=" not in text:
+        raise ConfigError(text, MISSING, "KEY=VALUE with a dotted key, e.g. run.end_time=0.5")
+    key, raw = text.split("=", 1)
+    key = re.sub(r"\[(\d+)\]", r".\1", key.strip())     # bodies[0].max == bodies.0.max
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(key, raw, "a dotted key such as run.end_time")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key.split("."), value
+
+
+def apply_overrides(raw: dict, overrides: Iterable[str]) -> dict:
+    """Set dotted keys in the raw TOML dict; a numeric part indexes an array of tables."""
+    for text in overrides:
+        parts, value = parse_override(text)
+        node: Any = raw
+        for depth, part in enumerate(parts[:-1]):
+            here = ".".join(parts[: depth + 1])
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ConfigError(here, MISSING, f"an index below {len(node)} into the array")
+                node = node[int(part)]
+            else:
+                node = node.setdefault(part, {})
+            if not isinstance(node, (dict, list)):
+                raise ConfigError(here, node, "a table to set a key in")
+        last = parts[-1]
+        if isinstance(node, list):
+            if not last.isdigit() or int(last) >= len(node):
+                raise ConfigError(".".join(parts), value, f"an index below {len(node)}")
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return raw
+
+
+# ---------------------------------------------------------------- files
+def raw_config(path: str | Path) -> dict:
+    """A config's TOML with the configs it extends merged in, unchecked."""
+    return merged_chain(read_chain(Path(path), []))
+
+
+def merged_chain(layers: list[tuple[Path, dict]]) -> dict:
+    raw: dict = {}
+    for _, data in reversed(layers):
+        raw = _merged(raw, data)
+    return raw
+
+
+def key_source(key: str, names: list[str], layers: list[dict],
+                overridden: list[list[str]]) -> str | None:
+    """Where the dotted ``key`` (indices such as ``bodies[2].min`` name the array that
+    holds it) is set: "--set" if an override sets it or a table above or below it, else the
+    first of the files (``names``, their raw TOML ``layers``, this one first) that sets it;
+    None if none does."""
+    parts = [p for p in re.split(r"[.\[\]]", key) if p]
+    for set_parts in overridden:
+        n = min(len(parts), len(set_parts))
+        if parts[:n] == set_parts[:n]:
+            return "--set"   # resolved by loader.load_config
+    for name, data in zip(names, layers):
+        node = data
+        for part in parts:
+            if isinstance(node, dict) and part in node:
+                node = node[part]
+            elif isinstance(node, list) and part.isdigit():
+                break                                # an array is replaced whole: it's here
+            else:
+                node = None
+                break
+        if node is not None:
+            return name
+    return None
+
+
+def _read_toml(path: Path, key: str) -> dict:
+    """One TOML file as a dict, or ConfigError naming it (missing, not UTF-8 with the byte's
+    offset, not TOML)."""
+    if not path.is_file():
+        raise ConfigError(key, str(path), "an existing TOML file")
+    try:
+        text = read_text(path)
+    except RunFolderError as err:
+        raise ConfigError(key, str(path), f"a readable UTF-8 TOML file ({err.reason})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("(file)", str(path), f"valid TOML: {err}") from None
+
+
+def read_chain(path: Path, chain: list[Path]) -> list[tuple[Path, dict]]:
+    """A TOML file and the configs it ``extends``, each as (path, dict), this one first. A
+    top-level ``extends = "other.toml"`` (a path relative to this file) starts from that
+    config: this file's tables are merged into it key by key, and any other value, arrays
+    of tables included, replaces the base's."""
+    raw = _read_toml(path, f"extends (in {chain[-1].name})" if chain else "CONFIG")
+    base = raw.pop("extends", None)
+    if base is None:
+        return [(path, raw)]
+    if not isinstance(base, str):
+        raise ConfigError("extends", base, "a path to the TOML config this one builds on",
+                          path.name)
+    here = path.resolve()
+    target = (here.parent / base).resolve()
+    if target in chain + [here]:
+        raise ConfigError("extends", base, "a config that does not extend this one again "
+                          f"(the chain: {' -> '.join(p.name for p in chain + [here, target])})",
+                          path.name)
+    return [(path, raw)] + read_chain(target, chain + [here])
+
+
+def _merged(base: dict, top: dict) -> dict:
+    out = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+# ---------------------------------------------------------------- back to TOML data
+def config_to_dict(cfg) -> dict:
+    """The resolved config as plain TOML-ready data (tuples as lists, unset tables left out)."""
+    out = {}
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if value is None:
+            continue
+        out[f.name] = _plain(value)
+    return out
+
+
+def _plain(value):
+    if dataclasses.is_dataclass(value):
+        return config_to_dict(value)
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
