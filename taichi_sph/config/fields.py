@@ -10,7 +10,6 @@ from typing import Literal, get_args
 # implementation; the schema only needs the spelling so that a typo is caught
 # before any kernel compiles.
 Kernel = Literal["wendland_c2", "cubic_spline"]
-DensityDiffusion = Literal["none", "molteni2009", "fourtakas2019"]
 LaminarViscosity = Literal["none", "newtonian_stress", "morris1997"]
 Arch = Literal["cpu", "cuda", "vulkan", "auto"]
 Precision = Literal["f32", "f64"]

@@ -17,10 +17,13 @@ from typing import Any, Iterable
 
 from ..io.run_folder import RunFolderError, read_text
 from .errors import MISSING, ConfigError
+from .variants import OneOf
 
 
 # ---------------------------------------------------------------- structure
 def _type_name(tp) -> str:
+    if isinstance(tp, OneOf):
+        return "one of " + ", ".join(repr(a) for a in tp.choices)
     origin = typing.get_origin(tp)
     if origin is typing.Literal:
         return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
@@ -54,8 +57,8 @@ def _convert(tp, value, key: str, source: str | None):
         if not isinstance(value, dict):
             raise ConfigError(key, value, "a table", source)
         return from_dict(tp, value, key, source)
-    if origin is typing.Literal:
-        choices = typing.get_args(tp)
+    if origin is typing.Literal or isinstance(tp, OneOf):
+        choices = tp.choices if isinstance(tp, OneOf) else typing.get_args(tp)
         if value not in choices:
             near = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""

@@ -13,8 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import variants
+from .variants import DENSITY_DIFFUSION, OneOf
+
 from .fields import (  # noqa: F401 (the registries, read as schema.X too)
-    Kernel, DensityDiffusion, LaminarViscosity, Arch, Precision, Phase, WaterWall,
+    Kernel, LaminarViscosity, Arch, Precision, Phase, WaterWall,
     GhostSampling, WallNormal, WallGradient, WallTension, ParticleShifting, WallContinuity,
     ProbeQuantity, StressDiffusion, StressDiffusionRegion, InterfaceStress, InterfaceName,
     AtRestRatio, SoilSkeleton, ProbeInterpolation, RenderBackend, ColourBy, Colormap,
@@ -68,9 +71,9 @@ class NumericsConfig:
     force_cfl: float = doc("coefficient of the body-force limit dt ≤ C·sqrt(h/|a|max)", 0.25)
     viscous_cfl: float = doc("coefficient of the viscous limit dt ≤ C·h²/ν", 0.125)
     gravity: Vec2 = doc("body force per unit mass, m/s², y up", (0.0, -9.81))
-    density_diffusion: DensityDiffusion = doc(
-        "δ-SPH density diffusion (E12–E13): none, molteni2009, or fourtakas2019 "
-        "(diffuses the dynamic density ρ - ρ_H)", "fourtakas2019")
+    density_diffusion: OneOf[DENSITY_DIFFUSION] = doc(
+        variants.describe(DENSITY_DIFFUSION, "δ-SPH density diffusion (E12–E13)"),
+        "fourtakas2019")
     delta: float = doc("δ coefficient of the density diffusion term E12", 0.1)
     water_wall: WaterWall = doc(
         "the water's wall: adami2012 (dummy particles: pressure extrapolated from the water "

@@ -15,6 +15,7 @@ the physics is in ``physics/`` (fluid, boundary, shifting, renormalisation).
 import numpy as np
 import taichi as ti
 
+from ..config import variants
 from ..core.kernels import GRADIENT_PEAK
 from ..core.particles import ParticleSet
 from ..physics import boundary, fluid, renormalisation, shifting
@@ -47,8 +48,9 @@ class WaterPhase:
         # peak as r shrinks (r is floored at where it peaks); 0 keeps the kernel's own.
         self.wall_gradient_r_min = (GRADIENT_PEAK[n.kernel] * scene.h
                                     if n.wall_gradient == "capped" else 0.0)
-        self.use_diffusion = plan.density_diffusion != "none"
-        self.use_fourtakas = plan.density_diffusion == "fourtakas2019"
+        # numerics.density_diffusion: its term's module (config/variants.py), None when off
+        self.diffusion = variants.term_module(variants.DENSITY_DIFFUSION, plan.density_diffusion)
+        self.use_diffusion = self.diffusion is not None
         self.wall_diffusion = self.use_diffusion and n.wall_density_diffusion
         self.viscosity = plan.laminar_viscosity
         self.shifting = n.particle_shifting == "sun2017"
@@ -318,15 +320,10 @@ class WaterPhase:
 
     @ti.func
     def _density_diffusion(self, rho_i, rho_j, x_ij, r2, volume_j, grad_w):
-        """The δ-SPH term's share of pair ij (E12–E13, Molteni & Colagrossi 2009), with the
-        hydrostatic part taken out (Fourtakas et al. 2019) for ``density_diffusion =
-        "fourtakas2019"``."""
+        """The δ-SPH term's share of pair ij (E12–E13), as the variant
+        ``numerics.density_diffusion`` names computes it (physics/density_diffusion/)."""
         prm = self.params[None]
-        rho_h_ji = 0.0
-        if ti.static(self.use_fourtakas):
-            rho_h_ji = fluid.hydrostatic_density_difference(x_ij, prm.gravity, prm.rho0,
-                                                            prm.c0)
-        return fluid.delta_sph_term(rho_i, rho_j, rho_h_ji, x_ij, r2, self.h, volume_j, grad_w)
+        return self.diffusion.pair(rho_i, rho_j, x_ij, r2, self.h, volume_j, grad_w, prm)
 
     @ti.func
     def wall_grad_w(self, x_ig, r):

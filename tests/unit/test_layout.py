@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "taichi_sph"
 
 
 def _modules(folder):
-    return sorted((PACKAGE / folder).glob("*.py"))
+    return sorted((PACKAGE / folder).rglob("*.py"))
 
 
 def _imports(path):

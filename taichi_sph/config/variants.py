@@ -1,0 +1,92 @@
+"""The registry of named variants: for each key whose value picks a formulation, the names it
+may take, each with what it does, its reference and the module holding its term. One line a
+variant (``register``). The schema's allowed values and the config's errors come from here
+(``OneOf``), and the solver imports the term a name points to (``term_module``), so adding a
+variant is one file for its term and one line here (tests/physics/test_variants.py adds one).
+
+Pure Python: the term modules are named, not imported, until a run compiles them.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Variant:
+    key: str                 # the dotted config key it is a value of
+    name: str                # its value (author–year, as SPlisHSPlasH names its methods)
+    does: str                # one line: what it computes
+    reference: str           # where it is published ("" for none)
+    term: str | None = None  # the module of its term (None: the term is off)
+
+
+_REGISTRY: dict[str, dict[str, Variant]] = {}
+
+
+def register(variant: Variant) -> Variant:
+    """Add ``variant`` to its key's names (a name registered twice is an error)."""
+    names = _REGISTRY.setdefault(variant.key, {})
+    if variant.name in names:
+        raise ValueError(f"{variant.key} = {variant.name!r} is registered already")
+    names[variant.name] = variant
+    return variant
+
+
+def names(key: str) -> tuple[str, ...]:
+    """The names ``key`` may take, in the order they were registered."""
+    return tuple(_REGISTRY[key])
+
+
+def variant(key: str, name: str) -> Variant:
+    return _REGISTRY[key][name]
+
+
+def variants(key: str) -> tuple[Variant, ...]:
+    return tuple(_REGISTRY[key].values())
+
+
+def term_module(key: str, name: str):
+    """The module holding the term of ``key = name`` (imported now: it may import taichi),
+    or None for a variant that turns the term off."""
+    v = variant(key, name)
+    return importlib.import_module(v.term) if v.term else None
+
+
+def describe(key: str, what: str) -> str:
+    """A key's documentation from its variants: ``what`` it sets, then each name and what it
+    does."""
+    return what + ": " + "; ".join(f"{v.name} ({v.does}{', ' + v.reference if v.reference else ''})"
+                                   for v in variants(key))
+
+
+class OneOf:
+    """A schema type: one of the names registered for ``key``, looked up when a config is
+    read (so that a variant registered after the schema was imported is accepted)."""
+
+    def __init__(self, key: str):
+        self.key = key
+
+    def __class_getitem__(cls, key: str) -> "OneOf":
+        return cls(key)
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return names(self.key)
+
+    def __repr__(self) -> str:
+        return f"OneOf[{self.key!r}]"
+
+
+# ---------------------------------------------------------------- the registry
+DENSITY_DIFFUSION = "numerics.density_diffusion"
+register(Variant(DENSITY_DIFFUSION, "none", "no density diffusion", ""))
+register(Variant(DENSITY_DIFFUSION, "molteni2009",
+                 "δ-SPH density diffusion (E12–E13): the density's Laplacian, δ h c_f0 Σ ψ_ij·∇W V_j",
+                 "Molteni & Colagrossi 2009, Comput. Phys. Commun. 180, 861–872",
+                 "taichi_sph.physics.density_diffusion.molteni2009"))
+register(Variant(DENSITY_DIFFUSION, "fourtakas2019",
+                 "δ-SPH density diffusion of the dynamic density ρ - ρ_H (E12–E13 less the "
+                 "hydrostatic part), which leaves a still tank still",
+                 "Fourtakas et al. 2019, Comput. Fluids 190, 346–361",
+                 "taichi_sph.physics.density_diffusion.fourtakas2019"))
