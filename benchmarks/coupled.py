@@ -33,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import merge_rows, run_row  # noqa: E402
+from taichi_sph.bench.harness import merge_rows, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.validation import plots  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402

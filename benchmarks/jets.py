@@ -33,7 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import calibration_line, run_row  # noqa: E402
+from taichi_sph.bench.harness import calibration_line, run_row  # noqa: E402
 
 CASES = [("jet_vertical dx=10mm", "configs/jet_vertical.toml", ["numerics.dx=0.01"]),
          ("jet_vertical dx=5mm (the paper's)", "configs/jet_vertical.toml", []),

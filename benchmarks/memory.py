@@ -20,9 +20,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from runs import OUT, run_process  # noqa: E402
+from taichi_sph.bench.harness import OUT, run_process  # noqa: E402
 
 STEPS = 20
 CASES = [  # (label, config, overrides)

@@ -33,7 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, run_process  # noqa: E402
+from taichi_sph.bench.harness import OUT, run_process  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
 from taichi_sph.validation.reference import load_series  # noqa: E402
 

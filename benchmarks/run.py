@@ -54,7 +54,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, calibration_factor, calibration_line, folder_name, run_process  # noqa: E402,E501
+from taichi_sph.bench.harness import OUT, calibration_factor, calibration_line, folder_name, run_process  # noqa: E402,E501
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.io import toml_writer  # noqa: E402
 from taichi_sph.validation.cases import read_interfaces  # noqa: E402

@@ -39,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, run_row  # noqa: E402
+from taichi_sph.bench.harness import OUT, run_row  # noqa: E402
 from taichi_sph.scene import derived  # noqa: E402
 from taichi_sph.validation import soil  # noqa: E402
 from taichi_sph.validation.cases import frame_near  # noqa: E402

@@ -54,12 +54,19 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from runs import OUT, merge_rows, run_process, run_row  # noqa: E402
+from taichi_sph.bench.harness import OUT, merge_rows, run_process, run_row  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
+from taichi_sph.validation.peers import (MARRONE, MARRONE_RUNS, WALL_POINTS,  # noqa: E402
+                                         experiment_bands, judged, peer_rows, record,
+                                         reference_spread, trixi_rows)
 from taichi_sph.validation.reference import load_series  # noqa: E402
 
-BUCHNER_P1 = "dam_break_pressure/trixiparticles_buchner2002_P1.csv"
+
+def _dam_break():
+    """configs/dam_break.toml, whose [validation] names the wall points' references."""
+    return load_config(ROOT / "configs/dam_break.toml")
+
 MM_TABLE = "dam_break_front/MM1952_n2_2_a2.25in_front_table_ocellaris.csv"
 MM_PYSPH = "dam_break_front/pysph_martin_moyce_n2_2_a2.25in.csv"
 
@@ -147,87 +154,6 @@ def fine_cases(mirror: bool = True):
     for of in FINE_OF if mirror else FINE_OF[:1]:
         yield (_dam_break_label(FINE, of), "configs/dam_break.toml",
                [f"numerics.dx={DAM_BREAK_H / FINE!r}", "run.output_interval=0.25", *OPTIONS.get(of, [])])
-
-
-# Marrone et al. (2011)'s own δ-SPH records (a published simulation, stored with the
-# experiment), judged by the metrics our runs are judged by: the bar a δ-SPH code reaches.
-MARRONE = {"P1": "dam_break_pressure/trixiparticles_marrone2011_deltaSPH_P1_sim.csv",
-           "P2": "dam_break_pressure/trixiparticles_marrone2011_deltaSPH_P2_sim.csv"}
-MARRONE_RUNS = (("h40", 40), ("h80", 80), ("h320", 320))   # their columns: H/Δx
-EXPERIMENT = {"P1": BUCHNER_P1,
-              "P2": "dam_break_pressure/trixiparticles_buchner2002_P2.csv"}
-
-
-# De Courcy et al. (2024)'s simulated point sensors, judged against the P1 record: where on
-# the wall a point reads what the record shows.
-DE_COURCY = {"point 60 mm": ("dam_break_pressure/trixiparticles_decourcy2024_P3_sim.csv", "P3"),
-             "point 160 mm": ("dam_break_pressure/trixiparticles_decourcy2024_P4_sim.csv", "P4")}
-
-
-def _record(relative: str, x: str | None = None, y: str | None = None
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """A stored record (T, P) sorted by T, the first of any repeated T kept (stored records
-    may hold repeated or unsorted T)."""
-    T, P = load_series(relative, x, y)
-    order = np.argsort(T, kind="stable")
-    T, P = T[order], P[order]
-    keep = np.concatenate([[True], np.diff(T) > 0])
-    return T[keep], P[keep]
-
-
-def _judged(relative: str, x: str, y: str, probe: str, filter_T: float) -> dict:
-    """compare_pressure of a stored simulated record against the experiment, after the
-    same running mean our runs get."""
-    T, P = _record(relative, x, y)
-    ref_T, ref_P = load_series(EXPERIMENT[probe])
-    return metrics.compare_pressure(T, metrics.running_mean(T, P, filter_T), ref_T, ref_P,
-                                    sim_P_unfiltered=P)
-
-
-def peer_rows(filter_T: float = 0.1) -> list[dict]:
-    """Marrone's records per resolution (sensors P1, P2) and De Courcy's point sensors (P1
-    record only), judged as our runs are."""
-    rows = [{"case": f"Marrone et al. 2011 δ-SPH, H/dx={n}",
-             "probes": {probe: _judged(MARRONE[probe], "time", column, probe, filter_T)
-                        for probe in ("P1", "P2")}}
-            for column, n in MARRONE_RUNS]
-    rows += [{"case": f"De Courcy et al. 2024, {label}",
-              "probes": {"P1": _judged(path, "time", column, "P1", filter_T)}}
-             for label, (path, column) in DE_COURCY.items()]
-    return rows
-
-
-# TrixiParticles.jl's own records of this dam break (reference/dam_break_peers/), scored at
-# the wall points against De Courcy et al. (2024) by the same code as our runs.
-TRIXI_RUNS = tuple((scheme, n) for scheme in ("wcsph", "edac") for n in (40, 80, 400))
-
-
-def _trixi_label(scheme: str, n: int) -> str:
-    return f"TrixiParticles.jl {scheme.upper()}, H/dx={n}"
-
-
-def trixi_rows() -> list[dict]:
-    """The peer's records at each wall point, judged against each point's reference in
-    configs/dam_break.toml (De Courcy et al. 2024, T 2.6–5.8) after the same running mean as
-    our runs, and its front."""
-    cfg = load_config(ROOT / "configs/dam_break.toml")
-    filter_T = cfg.validation.pressure_filter_T
-    refs = {r.probe: r for r in cfg.validation.probes
-            if r.probe in WALL_POINTS and r.key == r.probe}
-    rows = []
-    for scheme, n in TRIXI_RUNS:
-        relative = f"dam_break_peers/trixiparticles_{scheme}_Hdx{n}.csv"
-        judged = {}
-        for point, ref in refs.items():
-            T, P = _record(relative, None, "P_" + point.removeprefix("wall_"))
-            ref_T, ref_P = load_series(ref.reference)
-            judged[point] = metrics.compare_pressure(
-                T, metrics.running_mean(T, P, filter_T), ref_T, ref_P, sim_P_unfiltered=P,
-                rmse_interval=tuple(ref.rmse_interval))
-        T, X = _record(relative, None, "front_x_over_H")
-        rows.append({"case": _trixi_label(scheme, n), "n": n, "probes": judged,
-                     "front_at_T2": float(np.interp(2.0, T, X))})
-    return rows
 
 
 def run_one(label, config, overrides):
@@ -355,8 +281,6 @@ def force_table(rows) -> list[str]:
     return lines
 
 
-# The wall points compared with De Courcy et al. (2024)'s simulation (configs/dam_break.toml).
-WALL_POINTS = ("wall_6mm", "wall_30mm", "wall_60mm", "wall_160mm")
 # The settings the wall points are tabled and drawn for, in this order, with their names.
 CONVERGED_OF = (("default walls", "default (dummy particles, Adami et al. 2012)"),
                 (MIRROR, "mirror ghosts (the earlier default)"),
@@ -380,7 +304,7 @@ def converged_table(rows) -> list[str]:
     δ-SPH, resolution by resolution: our settings (CONVERGED_OF) at the default Courant
     number, and TrixiParticles.jl's own records, scored by the same code."""
     by_case = {r["case"]: r for r in rows}
-    peers = trixi_rows()
+    peers = trixi_rows(_dam_break())
     lines = ["", "## Against converged simulations: the wall points", "",
              "The pressure at points on the right wall at y = 6, 30, 60 and 160 mm against De "
              "Courcy et al. (2024)'s incompressible δ-SPH there (TrixiParticles.jl's reference "
@@ -420,40 +344,13 @@ def converged_table(rows) -> list[str]:
     return lines
 
 
-def reference_spread() -> dict[str, dict[str, float]]:
-    """How far apart the converged simulations of this flow are at each wall point: E34 RMSE
-    over the points' interval (T 2.6–5.8) between De Courcy et al. (2024) and the peer's
-    H/Δx = 400 records (after the running mean our runs get), and between those two records.
-    Below this, an RMSE against De Courcy cannot rank two runs."""
-    cfg = load_config(ROOT / "configs/dam_break.toml")
-    filter_T = cfg.validation.pressure_filter_T
-    refs = {r.probe: r for r in cfg.validation.probes
-            if r.probe in WALL_POINTS and r.key == r.probe}
-    out = {}
-    for point, ref in refs.items():
-        records = {}
-        for scheme in ("wcsph", "edac"):
-            T, P = _record(f"dam_break_peers/trixiparticles_{scheme}_Hdx400.csv", None,
-                           "P_" + point.removeprefix("wall_"))
-            records[scheme] = (T, metrics.running_mean(T, P, filter_T))
-        interval = tuple(ref.rmse_interval)
-        de_courcy = load_series(ref.reference)
-        out[point] = {
-            f"De Courcy – {s.upper()} 400": metrics.compare_pressure(
-                *records[s], *de_courcy, rmse_interval=interval)["rmse_window"]
-            for s in records}
-        out[point]["WCSPH 400 – EDAC 400"] = metrics.compare_pressure(
-            *records["wcsph"], *records["edac"], rmse_interval=interval)["rmse_window"]
-    return out
-
-
 def acceptance_lines(by_case, peers) -> list[str]:
     """Point by point at H/Δx = 40 and 80: is the default at least as close to De Courcy as
     the peer's WCSPH record at the same H/Δx, by RMSE and by |plateau error|, and how does
     any excess compare with the converged references' own spread (reference_spread); and
     does its RMSE fall at every rung of 20 → 40 → 80 → 160 (issue 23's acceptance)."""
     lines = []
-    spread = reference_spread()
+    spread = reference_spread(_dam_break())
     for n in (40, 80):
         ours = by_case.get(_dam_break_label(n))
         theirs = next((q for q in peers if q["n"] == n and "WCSPH" in q["case"]), None)
@@ -501,7 +398,7 @@ def wall_convergence_figure(rows, path: Path) -> Path:
     spread over C = 0.24–0.26 where run) beside TrixiParticles.jl's WCSPH and EDAC records."""
     from taichi_sph.validation import plots
     by_case = {r["case"]: r for r in rows}
-    peers = trixi_rows()
+    peers = trixi_rows(_dam_break())
     panels = []
     for w in WALL_POINTS:
         ladders = {}
@@ -555,40 +452,12 @@ def wall_points_figure(rows, path: Path, n: int = 80) -> Path | None:
         for name, probes in read.items():
             T, P, ref = probes[point]
             sims[name] = (T, metrics.running_mean(T, P, cfg.validation.pressure_filter_T))
-        T, P = _record(peer, None, "P_" + point.removeprefix("wall_"))
+        T, P = record(peer, None, "P_" + point.removeprefix("wall_"))
         sims[f"TrixiParticles.jl WCSPH record, H/Δx = {n}"] = (
             T, metrics.running_mean(T, P, cfg.validation.pressure_filter_T))
         panels.append((f"dam break H/Δx = {n}: {point}", sims,
                        {ref.label: load_series(ref.reference)}))
     return plot_pressure_panels(path, panels)
-
-
-# The three digitisations of Buchner's P1 record (taichi_sph/reference/PROVENANCE.md); the
-# first is the one every error is read against.
-P1_DIGITISATIONS = (BUCHNER_P1, "dam_break_pressure/pysph_buchner2002_P1.csv",
-                    "dam_break_pressure/jaxsph_buchner2002_P1.csv")
-def experiment_bands() -> dict[str, tuple[float, float]]:
-    """What Buchner's record itself pins each P1 measure to, as an error against the
-    reference digitisation: for the impact, from the earliest digitised sample before any
-    digitisation's first P >= 0.1 to the latest sample at or after it (the digitisations sample
-    the rise 0.02–0.04 apart, so the crossing lies somewhere between); for the first peak,
-    the plateau and the RMSE, the other digitisations read as if they were simulations."""
-    ref_T, ref_P = _record(BUCHNER_P1)
-    ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
-    before, after = [], []
-    readings = {"first_peak_error": [0.0], "plateau_error": [0.0], "rmse_window": [0.0]}
-    for relative in P1_DIGITISATIONS:
-        T, P = _record(relative)
-        i = int(np.flatnonzero((T >= metrics.PEAK_WINDOW_T[0])
-                               & (P >= metrics.IMPACT_THRESHOLD))[0])
-        before.append(T[i - 1])
-        after.append(T[i])
-        judged = metrics.compare_pressure(T, P, ref_T, ref_P)
-        for key in readings:
-            readings[key].append(judged[key])
-    bands = {key: (min(v), max(v)) for key, v in readings.items()}
-    bands["impact_time_error"] = (min(before) - ref_impact, max(after) - ref_impact)
-    return bands
 
 
 def _ladder(rows_by_case, of: str, key: str, needs_T: float, per_second_in_T: float,
@@ -643,7 +512,7 @@ def convergence_figure(rows, path: Path) -> Path:
     resolutions = (20, 40, 80, FINE)
     T_per_s = per_second_in_T(load_config(ROOT / "configs/dam_break.toml"))
     bands = experiment_bands()
-    marrone = {n: _judged(MARRONE["P1"], "time", column, "P1", 0.1) for column, n in MARRONE_RUNS}
+    marrone = {n: judged(MARRONE["P1"], "time", column, "P1", 0.1) for column, n in MARRONE_RUNS}
     panels = []
     for key, title, y_label, needs_T in CONVERGENCE_MEASURES:
         ladders = {}

@@ -6,14 +6,10 @@ asserted over its rows, and the long rows are held to the still-water speed boun
 tank's lattice transition is a strict expected failure there: STABILITY.md)."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import stability  # noqa: E402
+from taichi_sph.bench import stress as stability
 
 ROWS = stability.matrix()
 QUICK_TIMEOUT_S = 600.0

@@ -86,7 +86,7 @@ def test_the_solver_passes_are_found():
 # above it, since the sandbox steps a simulation; the driver is handed the live video
 # (``run_case(video=render.LiveVideo)``) instead of importing it.
 LAYERS = {"io": 0, "core": 0, "physics": 1, "config": 1, "scene": 2, "solver": 3,
-          "diagnostics": 3, "validation": 4, "driver": 5, "render": 6, "cli": 7,
+          "diagnostics": 3, "validation": 4, "driver": 5, "render": 6, "bench": 7, "cli": 7,
           "__main__": 7, "__init__": 7}
 
 

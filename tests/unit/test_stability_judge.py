@@ -2,14 +2,11 @@
 suite (bounded to the end, or a clear stop with the last frame kept) and what does not."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-
-import stability  # noqa: E402
+from taichi_sph.bench import stress as stability
 
 ROW = stability.Stress("dam_break test", "violent", "configs/dam_break.toml",
                        ("numerics.dx=0.06",))

@@ -1,24 +1,25 @@
-"""benchmarks/water.py's convergence figure: the band that Buchner's record itself pins each
-P1 measure to, read from the three stored digitisations."""
-import sys
+"""The dam break's other records (taichi_sph.validation.peers, which benchmarks/water.py
+tables): the band that Buchner's record itself pins each P1 measure to, read from the three
+stored digitisations, and the converged simulations' own spread at the wall points."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from taichi_sph.config import load_config
+from taichi_sph.validation import metrics
+from taichi_sph.validation import peers
 
-import water  # noqa: E402
-from taichi_sph.validation import metrics  # noqa: E402
+DAM_BREAK = Path(__file__).resolve().parents[2] / "configs" / "dam_break.toml"
 
 
 def test_every_digitisation_crosses_the_impact_threshold_inside_the_impact_band():
-    bands = water.experiment_bands()
+    bands = peers.experiment_bands()
     low, high = bands["impact_time_error"]
-    ref_T, ref_P = water._record(water.BUCHNER_P1)
+    ref_T, ref_P = peers.record(peers.BUCHNER_P1)
     ref_impact = metrics.pressure_metrics(ref_T, ref_P)["impact_time"]
-    for relative in water.P1_DIGITISATIONS:
-        T, P = water._record(relative)
+    for relative in peers.P1_DIGITISATIONS:
+        T, P = peers.record(relative)
         impact = metrics.pressure_metrics(T, P)["impact_time"]
         assert low < impact - ref_impact < high, relative
     # the samples around the crossing are a few hundredths of T apart: the band is that wide
@@ -26,7 +27,7 @@ def test_every_digitisation_crosses_the_impact_threshold_inside_the_impact_band(
 
 
 def test_the_digitisations_agree_on_the_peak_and_plateau_far_closer_than_the_runs_differ():
-    bands = water.experiment_bands()
+    bands = peers.experiment_bands()
     for key in ("first_peak_error", "plateau_error"):
         low, high = bands[key]
         assert low <= 0.0 <= high and high - low < 0.01, (key, bands[key])
@@ -38,9 +39,10 @@ def test_reference_spread_scores_the_peer_as_its_rows_do():
     """The converged references' spread at each wall point is the same number the table's
     H/Δx = 400 WCSPH row reads against De Courcy (one scoring for both), and every pair is a
     small positive RMSE."""
-    spread = water.reference_spread()
-    peer_400 = next(r for r in water.trixi_rows() if r["n"] == 400 and "WCSPH" in r["case"])
-    assert set(spread) == set(water.WALL_POINTS)
+    spread = peers.reference_spread(load_config(DAM_BREAK))
+    peer_400 = next(r for r in peers.trixi_rows(load_config(DAM_BREAK))
+                    if r["n"] == 400 and "WCSPH" in r["case"])
+    assert set(spread) == set(peers.WALL_POINTS)
     for point, pairs in spread.items():
         assert pairs["De Courcy – WCSPH 400"] == pytest.approx(
             peer_400["probes"][point]["rmse_window"], rel=1e-12)

@@ -1,20 +1,22 @@
-"""One case of a benchmark, run as ``taichi-sph run`` would: what water.py, soil.py and
-coupled.py share. A run folder per case under benchmarks/out/ (ignored by git); a run that goes
-unstable is a row of its own (its summary says so), not the end of the benchmark."""
+"""What every benchmark script (benchmarks/) shares: a case run as ``taichi-sph run`` would
+(in this process, ``run_row``, or in a child of its own, ``run_process``), a run folder per
+case under benchmarks/out/ (ignored by git), a run that goes unstable a row of its own (its
+summary says so) rather than the end of the benchmark, ``--only`` rows merged into the
+results, the day's yardstick, and the command line every script takes (``arguments``)."""
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from ..config import SceneConfig, load_config
+from ..driver import run_case
+from ..solver.checks import InstabilityError
 
-from taichi_sph.config import SceneConfig, load_config  # noqa: E402
-from taichi_sph.driver import run_case  # noqa: E402
-from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
+ROOT = Path(__file__).resolve().parents[2]     # the repository: configs/, benchmarks/
 
 OUT = ROOT / "benchmarks" / "out"
 
@@ -51,7 +53,7 @@ def metrics_until_unstable(cfg: SceneConfig, out: Path) -> dict | None:
     """The case's metrics over what a run that went unstable wrote before it did (what
     ``taichi-sph validate RUN_FOLDER`` reads), None where that is too little to read. Kept
     apart from the row's ``metrics``, which stay empty for such a run."""
-    from taichi_sph.validation.cases import evaluate_run
+    from ..validation.cases import evaluate_run
     try:
         return evaluate_run(cfg, out)
     except (ValueError, IndexError, KeyError, FileNotFoundError):
@@ -129,3 +131,27 @@ def calibration_line(calibration: dict | None) -> list[str]:
             f"{ref['run_s']:.1f} s ({ref['particle_steps_per_s'] / 1e6:.2f} M) in "
             "benchmarks/RESULTS_water.md: divide this table's times by "
             f"{calibration['run_s'] / ref['run_s']:.2f} to compare them with that table."]
+
+
+def arguments(description: str, *, quick: str | None = None, only: str | None = None,
+              extra=None) -> argparse.Namespace:
+    """The command line every benchmark takes: ``--table-only`` (rewrite the tables from the
+    stored results), ``--only TEXT`` (the rows whose case holds TEXT, merged into the stored
+    ones) and ``--quick`` where the script has them (``quick``, ``only``: their help), and
+    what ``extra`` (a function of the parser) adds."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--table-only", action="store_true",
+                    help="rewrite the tables and figures from the stored results")
+    if quick:
+        ap.add_argument("--quick", action="store_true", help=quick)
+    if only:
+        ap.add_argument("--only", action="append", default=None, metavar="TEXT", help=only)
+    if extra is not None:
+        extra(ap)
+    return ap.parse_args()
+
+
+def markdown_table(header: list[str], rows: list[list]) -> list[str]:
+    """A Markdown table's lines: the header, its rule, one line a row (cells as given)."""
+    return (["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows])
