@@ -14,18 +14,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import variants
-from .variants import DENSITY_DIFFUSION, OneOf
-
 from .fields import (  # noqa: F401 (the registries, read as schema.X too)
-    Kernel, LaminarViscosity, Arch, Precision, Phase, WaterWall,
-    GhostSampling, WallNormal, WallGradient, WallTension, ParticleShifting, WallContinuity,
-    ProbeQuantity, StressDiffusion, StressDiffusionRegion, InterfaceStress, InterfaceName,
-    AtRestRatio, SoilSkeleton, ProbeInterpolation, RenderBackend, ColourBy, Colormap,
-    FRAME_CHECKS, KERNELS, PHASES, PHASE_CODE, RMSE_INTERVAL_T, Vec2, doc)
+    Kernel, Arch, Precision, Phase, WallNormal, WallGradient, WallContinuity, ProbeQuantity,
+    StressDiffusionRegion, InterfaceStress, InterfaceName, AtRestRatio, SoilSkeleton,
+    ProbeInterpolation, RenderBackend, ColourBy, Colormap, FRAME_CHECKS, KERNELS, PHASES,
+    PHASE_CODE, RMSE_INTERVAL_T, Vec2, doc)
 from .outputs import (  # noqa: F401
     ProbeReference, FrontReference, FrontRecord, HydrostaticCheck, GeostaticCheck,
     SoilCollapseReference, DarcyCheck, InterfaceReference, ScourOutput, InterfaceOutput,
     ValidationConfig, RenderConfig)
+from .variants import DENSITY_DIFFUSION, OneOf
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,7 +73,7 @@ class NumericsConfig:
         variants.describe(DENSITY_DIFFUSION, "δ-SPH density diffusion (E12–E13)"),
         "fourtakas2019")
     delta: float = doc("δ coefficient of the density diffusion term E12", 0.1)
-    water_wall: WaterWall = doc(
+    water_wall: OneOf[variants.WATER_WALL] = doc(
         "the water's wall: adami2012 (dummy particles: pressure extrapolated from the water "
         "around each with the hydrostatic term, the wall's own velocity in the continuity, "
         "free slip; Adami et al. 2012) or mirror_ghosts (the earlier default: ghosts taking "
@@ -83,7 +81,7 @@ class NumericsConfig:
         "ghost_sampling and wall_normal; it compresses the water "
         "next to a wall, the dam break's P1 plateau +28%). See benchmarks/WALL_STUDY.md",
         "adami2012")
-    ghost_sampling: GhostSampling = doc(
+    ghost_sampling: OneOf[variants.GHOST_SAMPLING] = doc(
         "where a ghost samples the water (E30–E31): mirror_point (the default: around its "
         "image across the wall, the fixed ghost points of Marrone et al. 2011, velocity "
         "mirrored about the wall's own normal; a free-slip wall then leaves sliding water "
@@ -105,7 +103,7 @@ class NumericsConfig:
         "held at its peak for r below where it peaks, 2h/3 for the cubic spline and h/2 for "
         "Wendland C2, after Thomas & Couchman 1992: a ghost's push does not weaken as a "
         "particle comes closer). A study option: see benchmarks/WALL_STUDY.md", "kernel")
-    wall_tension: WallTension = doc(
+    wall_tension: OneOf[variants.WALL_TENSION] = doc(
         "whether a wall holds water in tension: hold_off_face (the default: a particle at "
         "least 0.4 Δx off the wall's face, near its natural standoff of Δx/2, that moves away "
         "from a ghost keeps both pressures of that pair, tension included, as the atmosphere "
@@ -134,7 +132,7 @@ class NumericsConfig:
         "at H/Δx = 20–80 and the first peak 13–26% short. Use it with particle_shifting: "
         "without, the dam break's right corner lets a particle into the floor at "
         "t = 1.1–1.4 s. A study option: see benchmarks/RESULTS_water.md", "standard")
-    particle_shifting: ParticleShifting = doc(
+    particle_shifting: OneOf[variants.PARTICLE_SHIFTING] = doc(
         "particle shifting: none (the paper's δ-SPH) or sun2017 (the PST of Sun et al. 2017's "
         "δ+-SPH: each step the water moves down its concentration gradient by 4 h U_max dt "
         "Σ_j [1 + 0.2 (W_ij/W(Δx))^4] ∇W_ij V_j, ghosts included, tangentially only near a "
@@ -148,7 +146,7 @@ class NumericsConfig:
         "R of the shift's anti-clustering factor 1 + R (W_ij/W(Δx))^4 (Sun et al. 2017: 0.2; "
         "0 leaves the plain concentration gradient, with which the dam break's energy never "
         "rises: benchmarks/RESULTS_water.md); with particle_shifting only", 0.2)
-    laminar_viscosity: LaminarViscosity = doc(
+    laminar_viscosity: OneOf[variants.LAMINAR_VISCOSITY] = doc(
         "laminar viscosity of E10–E11: morris1997 (Morris et al. 1997's pairwise form of "
         "∇·(2μė), fused into the one neighbour pass), newtonian_stress (τ = 2μė from an SPH "
         "velocity gradient, as E10–E11 write it: one more neighbour pass, about 35% slower), "
@@ -166,7 +164,7 @@ class NumericsConfig:
         "stress-free has nothing else to hold its density, which the continuity can then "
         "drive towards zero, and its neighbours' sums with it; see benchmarks/STABILITY.md",
         0.1)
-    stress_diffusion: StressDiffusion = doc(
+    stress_diffusion: OneOf[variants.STRESS_DIFFUSION] = doc(
         "stress diffusion in the soil (E24–E26, Feng et al. 2021): feng2021 (the paper's: "
         "diffuses each particle's stress towards its soil neighbours', less the geostatic "
         "difference, so a settled layer is left alone) or none", "feng2021")

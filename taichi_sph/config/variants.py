@@ -90,3 +90,48 @@ register(Variant(DENSITY_DIFFUSION, "fourtakas2019",
                  "hydrostatic part), which leaves a still tank still",
                  "Fourtakas et al. 2019, Comput. Fluids 190, 346–361",
                  "taichi_sph.physics.density_diffusion.fourtakas2019"))
+
+
+LAMINAR_VISCOSITY = "numerics.laminar_viscosity"
+register(Variant(LAMINAR_VISCOSITY, "none", "no laminar viscosity", ""))
+register(Variant(LAMINAR_VISCOSITY, "newtonian_stress",
+                 "τ = 2μė from an SPH velocity gradient, as E10–E11 write it (one more pass)",
+                 "the paper's E10–E11", "taichi_sph.physics.laminar_viscosity.newtonian_stress"))
+register(Variant(LAMINAR_VISCOSITY, "morris1997",
+                 "Morris et al.'s pairwise form of ∇·(2μė), in the one neighbour pass",
+                 "Morris, Fox & Zhu 1997, J. Comput. Phys. 136, 214–226",
+                 "taichi_sph.physics.laminar_viscosity.morris1997"))
+
+# The keys below are registered for their names and references; their terms are branches of
+# the solver's passes (solver/water.py, walls.py, soil.py), not modules of their own yet.
+PARTICLE_SHIFTING = "numerics.particle_shifting"
+register(Variant(PARTICLE_SHIFTING, "none", "no shifting (the paper's δ-SPH)", ""))
+register(Variant(PARTICLE_SHIFTING, "sun2017",
+                 "the δ+-SPH particle shifting, down the concentration gradient",
+                 "Sun et al. 2017, Comput. Phys. Commun. 211, 1–23"))
+
+STRESS_DIFFUSION = "numerics.stress_diffusion"
+register(Variant(STRESS_DIFFUSION, "none", "no stress diffusion", ""))
+register(Variant(STRESS_DIFFUSION, "feng2021",
+                 "the soil's stress diffused towards its neighbours', less the geostatic "
+                 "difference (E24–E27)", "Feng et al. 2021"))
+
+WATER_WALL = "numerics.water_wall"
+register(Variant(WATER_WALL, "mirror_ghosts",
+                 "ghosts taking the water's values around their mirror points, the velocity "
+                 "mirrored", "Marrone et al. 2011, Comput. Methods Appl. Mech. Eng. 200"))
+register(Variant(WATER_WALL, "adami2012",
+                 "dummy particles, their pressure extrapolated from the water around them",
+                 "Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057–7075"))
+
+GHOST_SAMPLING = "numerics.ghost_sampling"
+register(Variant(GHOST_SAMPLING, "ghost_position", "around the ghost itself, as E30 writes it",
+                 "the paper's E30–E31"))
+register(Variant(GHOST_SAMPLING, "mirror_point", "around the ghost's image across the wall",
+                 "Marrone et al. 2011"))
+
+WALL_TENSION = "numerics.wall_tension"
+register(Variant(WALL_TENSION, "push_only", "a wall pushes and never pulls", ""))
+register(Variant(WALL_TENSION, "hold_off_face",
+                 "a wall holds water in tension off its face, as the atmosphere holds real "
+                 "water to a wall", ""))

@@ -53,6 +53,9 @@ class WaterPhase:
         self.use_diffusion = self.diffusion is not None
         self.wall_diffusion = self.use_diffusion and n.wall_density_diffusion
         self.viscosity = plan.laminar_viscosity
+        # its term's module (config/variants.py), None without viscosity
+        self.viscous = variants.term_module(variants.LAMINAR_VISCOSITY, self.viscosity)
+        self.has_viscosity = self.viscous is not None
         self.shifting = n.particle_shifting == "sun2017"
         # compiled in: as run-time parameters they cost 50% of the step at H/Δx = 80
         self.shift_a = float(n.shifting_coefficient)
@@ -280,12 +283,9 @@ class WaterPhase:
         sums.acc -= mass_j * pi_ij * grad_w
         if ti.static(self.use_diffusion):
             sums.diffusion += self._density_diffusion(me.rho, rho_j, x_ij, r2, volume_j, grad_w)
-        if ti.static(self.viscosity == "newtonian_stress"):
-            sums.acc += fluid.stress_acceleration(me.tau, wp.tau[j], me.rho, rho_j, mass_j,
-                                                  grad_w)
-        if ti.static(self.viscosity == "morris1997"):
-            sums.acc += fluid.morris_viscous_acceleration(prm.mu, me.rho, rho_j, mass_j, v_ij,
-                                                          x_ij, r2, self.h, grad_w)
+        if ti.static(self.has_viscosity):            # the laminar viscosity's variant
+            sums.acc += self.viscous.pair(me, wp, j, rho_j, mass_j, v_ij, x_ij, r2, self.h,
+                                          grad_w, prm)
         if ti.static(self.shifting):
             sums.grad_c += shifting.concentration_gradient_term(
                 self.nbr.kernel(r), self.nbr.kernel(self.dx), volume_j, grad_w, self.shift_r)
