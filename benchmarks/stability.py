@@ -125,26 +125,22 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
 
 # Which defaults each group's committed rows ran with (a group rerun by --group keeps the
 # others' rows): update it with the rows.
-GROUP_DAYS = ("The walls group ran on 2026-12-20 and the cfl, violent and jitter groups on "
-              "2026-12-23, with the defaults of 2026-12-20 (the cfl, violent and jitter rows "
-              "beside benchmarks/soil.py and the test suite on the same two cores: their run s "
-              "are high). The long "
-              "group ran on 2026-12-16/17 with the defaults of then: the water's mirror ghosts "
-              "(now numerics.water_wall = \"mirror_ghosts\"), the soil without its wall "
-              "repulsion and density diffusion; it has not been rerun since. "
-              "With the defaults of 2026-12-20, two rows that completed with those of "
-              "2026-12-16/17 now stop (cleanly, so they pass): the 2× taller dam break, whose "
-              "run-up climbs past the tank's top (1.8 m) at the right wall, so that spray "
-              "falls outside the tank, where a dummy wall holds nothing, and leaks through the "
-              "floor's outer end (the jets' first mode, benchmarks/WALL_STUDY.md); and the soil "
-              "collapse jittered by 20% and 30% of Δx, which the soil's wall repulsion throws "
-              "at step 39 and 44: its range r0 = Δx is the lattice's own distance to the first "
-              "ghost, so a grain jittered nearer the floor is pushed hard (with "
-              "numerics.soil_wall_repulsion = 0 the 20% row completes).")
+GROUP_DAYS = ("The cfl, violent, jitter and walls groups ran on 2026-12-23 (commit 6d3eac0) "
+              "with the defaults of that day: the dummy-particle walls, the soil's bounded "
+              "wall repulsion ((D/Δx)(1 - r/Δx)² within one spacing, in place of Monaghan "
+              "1994's 12-4 force, which threw the soil collapse jittered by 20% and 30% of Δx "
+              "at steps 39 and 44), and water that passes over an open tank's side wall "
+              "stopping the run, or removed with domain.outflow (the 2× taller dam break's "
+              "two rows: its spray had fallen outside the tank, where a dummy wall holds "
+              "nothing, and leaked through the floor's outer end). Those rows ran beside "
+              "other work on the same two cores: their run s are high. The long group ran on "
+              "2026-12-16/17 with the defaults of then: the water's mirror ghosts (now "
+              "numerics.water_wall = \"mirror_ghosts\"), the soil without its wall repulsion "
+              "and density diffusion.")
 WALLS_NOTE = (
     "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without "
     "the repulsive wall force a grain passes the back wall's first ghost layer at "
-    "t = 0.56 s. With it (D = 0.03, 0.1 "
+    "t = 0.56 s. With it (Monaghan's 12-4 form then, D = 0.03, 0.1 "
     "c_s0²) no grain crosses, but the run stops at t = 0.80–0.82 s: grains at the top of "
     "what stays by the wall, stress-free under the tension cut, have had their density "
     "driven by the continuity to 0.1–0.3 ρ_0 (at Δx = 2.5 mm below zero), and a neighbour "
@@ -153,7 +149,8 @@ WALLS_NOTE = (
     "same continuity spreads the density over 0.52–1.09 ρ_0 at Δx = 5 mm. A "
     "Molteni–Colagrossi density diffusion among the soil (numerics.soil_density_diffusion, "
     "δ = 0.1 with c_s0, the default since then) keeps it within 0.77–1.00 ρ_0 in the paper's "
-    "case, and both columns of aspect 3 then reach rest.")
+    "case, and both columns of aspect 3 then reach rest. The bounded form of 2026-12-23 "
+    "(at most D/Δx) holds every column of the table as the 12-4 form did.")
 
 
 
