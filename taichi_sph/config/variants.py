@@ -102,19 +102,20 @@ register(Variant(LAMINAR_VISCOSITY, "morris1997",
                  "Morris, Fox & Zhu 1997, J. Comput. Phys. 136, 214–226",
                  "taichi_sph.physics.laminar_viscosity.morris1997"))
 
+STRESS_DIFFUSION = "numerics.stress_diffusion"
+register(Variant(STRESS_DIFFUSION, "none", "no stress diffusion", ""))
+register(Variant(STRESS_DIFFUSION, "feng2021",
+                 "the soil's stress diffused towards its neighbours', less the geostatic "
+                 "difference (E24–E27)", "Feng et al. 2021",
+                 "taichi_sph.physics.stress_diffusion.feng2021"))
+
 # The keys below are registered for their names and references; their terms are branches of
-# the solver's passes (solver/water.py, walls.py, soil.py), not modules of their own yet.
+# the solver's passes (solver/water.py, walls.py), not modules of their own yet.
 PARTICLE_SHIFTING = "numerics.particle_shifting"
 register(Variant(PARTICLE_SHIFTING, "none", "no shifting (the paper's δ-SPH)", ""))
 register(Variant(PARTICLE_SHIFTING, "sun2017",
                  "the δ+-SPH particle shifting, down the concentration gradient",
                  "Sun et al. 2017, Comput. Phys. Commun. 211, 1–23"))
-
-STRESS_DIFFUSION = "numerics.stress_diffusion"
-register(Variant(STRESS_DIFFUSION, "none", "no stress diffusion", ""))
-register(Variant(STRESS_DIFFUSION, "feng2021",
-                 "the soil's stress diffused towards its neighbours', less the geostatic "
-                 "difference (E24–E27)", "Feng et al. 2021"))
 
 WATER_WALL = "numerics.water_wall"
 register(Variant(WATER_WALL, "mirror_ghosts",

@@ -20,6 +20,7 @@ import math
 import numpy as np
 import taichi as ti
 
+from ..config import variants
 from ..core.particles import ParticleSet
 from ..physics import boundary, fluid
 from ..physics import soil as model
@@ -47,7 +48,9 @@ class SoilPhase:
         self.h, self.dx = scene.h, cfg.numerics.dx
         self.has_walls, self.has_water = plan.has_walls, plan.has_water
         self.coupled = plan.coupled
-        self.diffusion = plan.stress_diffusion == "feng2021"
+        # numerics.stress_diffusion: its term's module (config/variants.py), None when off
+        self.stress_term = variants.term_module(variants.STRESS_DIFFUSION, plan.stress_diffusion)
+        self.diffusion = self.stress_term is not None
         # numerics.stress_diffusion_region = "interior": the term only where the kernel is
         # whole (no ghost within 2h, Shepard sum at least FULL_SUPPORT)
         self.interior_only = cfg.numerics.stress_diffusion_region == "interior"
@@ -278,11 +281,11 @@ class SoilPhase:
                                                            volume_j, grad_w)
         if ti.static(self.diffusion and self.interior_only):
             sums.shepard += self.nbr.kernel(ti.sqrt(r2)) * volume_j
-        if ti.static(self.diffusion):
-            geo, geo_zz = model.geostatic_difference(x_ij, gravity, prm.rho0, prm.k0)
-            weight = model.stress_diffusion_weight(x_ij, r2, self.h, volume_j, grad_w)
-            sums.diffusion += (sp.sigma[j] - me.sigma - geo) * weight
-            sums.diffusion_zz += (sp.sigma_zz[j] - me.sigma_zz - geo_zz) * weight
+        if ti.static(self.diffusion):          # the stress diffusion's variant
+            d, d_zz = self.stress_term.pair(me, sp, j, x_ij, r2, self.h, volume_j, grad_w,
+                                            prm, gravity)
+            sums.diffusion += d
+            sums.diffusion_zz += d_zz
 
     @ti.func
     def _ghost_pair(self, me: ti.template(), g, x_ig, r2, sums: ti.template()):
