@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from taichi_sph.bench.harness import calibration_line, run_row  # noqa: E402
+from taichi_sph.io.run_folder import frame_files  # noqa: E402
 
 CASES = [("jet_vertical dx=10mm", "configs/jet_vertical.toml", ["numerics.dx=0.01"]),
          ("jet_vertical dx=5mm (the paper's)", "configs/jet_vertical.toml", []),
@@ -177,7 +178,7 @@ def run_one(label, config, overrides):
 def render_videos(row) -> list[dict]:
     """The run's videos by phase and state and by vertical stress (taichi-sph render)."""
     run_dir = ROOT / row["run_dir"]
-    frames = len(list((run_dir / "frames").glob("frame_*.npz")))
+    frames = len(frame_files(run_dir, missing_ok=True))
     out = []
     for colour in ("phase", "vertical_stress"):
         path = run_dir / f"{run_dir.name}_{colour}.mp4"

@@ -26,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.driver import run_case  # noqa: E402
+from taichi_sph.io.run_folder import frame_files, read_frame  # noqa: E402
 from taichi_sph.scene.derived import gravity_magnitude  # noqa: E402
 from taichi_sph.solver.simulation import InstabilityError  # noqa: E402
 from taichi_sph.validation import metrics  # noqa: E402
@@ -153,11 +154,11 @@ def slab_rows() -> dict[str, str]:
                            "the floor | – | – | – |")
             print(rows[label], flush=True)
             continue
-        frames = sorted((out / "frames").glob("frame_*.npz"))
+        frames = frame_files(out)
         states = []
         for f in (frames[0], frames[-1]):
-            with np.load(f) as d:
-                states.append(metrics.slab_middle(d["x"], d["v"], d["p"], half_width=0.2))
+            d = read_frame(f, ("x", "v", "p"))
+            states.append(metrics.slab_middle(d["x"], d["v"], d["p"], half_width=0.2))
         first, last = states
         dx, rho0 = cfg.numerics.dx, cfg.materials.water.density
         hydro = rho0 * gravity_magnitude(cfg) * (last["depth"] - last["bottom_y"])

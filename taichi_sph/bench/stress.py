@@ -15,6 +15,8 @@ from ..config import load_config
 from ..config.schema import RunConfig
 from ..driver import inflow_speed_limit
 from ..validation.cases import read_csv
+from ..config.geometry import wall_boxes
+from ..io.run_folder import frame_files, read_frame
 from .harness import ROOT, folder_name, run_process
 
 TIMEOUT_S = 1800.0           # a run still going after this is a hang
@@ -133,10 +135,7 @@ def matrix() -> list[Stress]:
 def past_walls(cfg, run_dir: Path) -> float:
     """How far the deepest particle of the last frame lies past a wall's face, in Δx (0:
     none): behind the tank's floor and walls or inside a [[walls]] box."""
-    from taichi_sph.scene.build import wall_boxes
-    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
-    with np.load(frames[-1]) as f:
-        x = f["x"]
+    x = read_frame(frame_files(run_dir)[-1], ("x",))["x"]
     deepest = 0.0
     for _, lo, hi in wall_boxes(cfg):
         inside = np.all((x > np.asarray(lo)) & (x < np.asarray(hi)), axis=1)
@@ -150,9 +149,9 @@ def drift(cfg, run_dir: Path) -> list[dict]:
     """Per frame of a still scene: each phase's largest and mean displacement from its start
     over Δx, and for still water the layers' pressure error (validation.hydrostatic)."""
     from ..validation.cases import layer_pressure_errors, phase_codes, soil_top
-    from taichi_sph.validation.interfaces import SOIL as SOIL_CODE, WATER
+    from ..validation.interfaces import SOIL as SOIL_CODE, WATER
     dx, g = cfg.numerics.dx, math.hypot(*cfg.numerics.gravity)
-    frames = sorted((run_dir / "frames").glob("frame_*.npz"))
+    frames = frame_files(run_dir)
     rows, start = [], None
     for path in frames:
         with np.load(path) as f:
@@ -228,8 +227,8 @@ def judge(stress: Stress, run_dir: Path, summary: dict | None, hang: bool = Fals
         return {**out, "ok": ok, "why": why}
     if summary["status"] == "unstable":
         inst = summary.get("instability", {})
-        kept = sorted((run_dir / "frames").glob("frame_*_unstable.npz"))
-        frame_t = float(np.load(kept[-1])["time"]) if kept else None
+        kept = [f for f in frame_files(run_dir, missing_ok=True) if f.stem.endswith("_unstable")]
+        frame_t = float(read_frame(kept[-1], ("time",))["time"]) if kept else None
         named = bool(MESSAGE.search(out["message"])) and {"step", "time_s", "particle",
                                                           "reason"} <= set(inst)
         at_failure = frame_t is not None and "time_s" in inst and \

@@ -266,11 +266,11 @@ def _jsonable(value):
 
 
 # ---------------------------------------------------------------- reading a run folder
-def frame_files(run_dir: str | Path) -> list[Path]:
+def frame_files(run_dir: str | Path, missing_ok: bool = False) -> list[Path]:
     """The run's frames (npz) in the order written, the last state of a run that stopped
-    included; RunFolderError if it has none."""
+    included; RunFolderError if it has none (an empty list with ``missing_ok``)."""
     files = sorted(Path(run_dir, "frames").glob("frame_*.npz"))
-    if not files:
+    if not files and not missing_ok:
         raise RunFolderError(Path(run_dir, "frames"), "holds no frame_*.npz: the run wrote no "
                              "frame (run.output_interval = 0, or it stopped before the first)")
     return files
