@@ -77,8 +77,8 @@ def _check_run_and_numerics(cfg: SceneConfig, source) -> None:
         defaults = schema.NumericsConfig(dx=n.dx)
         for name in MIRROR_GHOST_KEYS:
             require(getattr(n, name) == getattr(defaults, name), f"numerics.{name}",
-                     getattr(n, name), f"{getattr(defaults, name)!r} (the key applies to "
-                     "numerics.water_wall = \"mirror_ghosts\" only)", source)
+                    getattr(n, name), f"{getattr(defaults, name)!r} (the key applies to "
+                    "numerics.water_wall = \"mirror_ghosts\" only)", source)
     require(n.zeta >= 0, "numerics.zeta", n.zeta, "ζ ≥ 0 (0.1 in the paper)", source)
 
 
@@ -86,15 +86,15 @@ def _check_water(cfg: SceneConfig, phases: set, source) -> None:
     w = cfg.materials.water
     if "water" in phases:
         require(w is not None, "materials.water", None,
-                 "a [materials.water] table: the scene has water bodies", source)
+                "a [materials.water] table: the scene has water bodies", source)
     if w is not None:
         require(w.density > 0, "materials.water.density", w.density, "a density > 0 in kg/m³", source)
         require(w.dynamic_viscosity >= 0, "materials.water.dynamic_viscosity", w.dynamic_viscosity,
-                 "a dynamic viscosity ≥ 0 in Pa·s", source)
+                "a dynamic viscosity ≥ 0 in Pa·s", source)
         require(w.sound_speed >= 0, "materials.water.sound_speed", w.sound_speed,
-                 "a speed ≥ 0 in m/s (0 derives it from E9)", source)
+                "a speed ≥ 0 in m/s (0 derives it from E9)", source)
         require(w.max_speed >= 0, "materials.water.max_speed", w.max_speed,
-                 "a speed ≥ 0 in m/s", source)
+                "a speed ≥ 0 in m/s", source)
         for name in ("artificial_alpha", "artificial_beta"):
             v = getattr(w, name)
             require(v >= 0, f"materials.water.{name}", v, "a coefficient ≥ 0", source)
@@ -110,21 +110,21 @@ def _check_domain_and_walls(cfg: SceneConfig, source) -> list[tuple[str, tuple, 
     if cfg.tank is not None:
         t = cfg.tank
         require(box_ok(t.min, t.max), "tank.max", t.max,
-                 f"a corner above and right of tank.min = {list(t.min)}", source)
+                f"a corner above and right of tank.min = {list(t.min)}", source)
         require(t.layers >= 0, "tank.layers", t.layers, "an integer ≥ 0", source)
         solids += tank_wall_boxes(cfg)
     for i, wc in enumerate(cfg.walls):
         require(box_ok(wc.min, wc.max), f"walls[{i}].max", wc.max,
-                 f"a corner above and right of walls[{i}].min = {list(wc.min)}", source)
+                f"a corner above and right of walls[{i}].min = {list(wc.min)}", source)
         solids.append((f"walls[{i}] ({wc.name})", wc.min, wc.max))
         require(wc.lift_speed >= 0 and math.isfinite(wc.lift_speed), f"walls[{i}].lift_speed",
-                 wc.lift_speed, "a speed ≥ 0 in m/s (0: a fixed wall)", source)
+                wc.lift_speed, "a speed ≥ 0 in m/s (0: a fixed wall)", source)
         require(wc.lift_height >= 0, f"walls[{i}].lift_height", wc.lift_height,
-                 "a height ≥ 0 in m (0: until the box's bottom reaches the domain's top)",
-                 source)
+                "a height ≥ 0 in m (0: until the box's bottom reaches the domain's top)",
+                source)
         require(wc.lift_height == 0 or wc.lift_speed > 0, f"walls[{i}].lift_height",
-                 wc.lift_height, "0 for a fixed wall (lift_speed = 0): only a lifted box rises",
-                 source)
+                wc.lift_height, "0 for a fixed wall (lift_speed = 0): only a lifted box rises",
+                source)
     # Ghost layers may reach past the domain (their depth follows Δx): the neighbour grid
     # covers them anyway, and the domain only bounds where water may go.
     return solids
@@ -140,21 +140,21 @@ def _check_inflows(cfg: SceneConfig, source) -> None:
     for i, f in enumerate(cfg.inflows):
         key = f"inflows[{i}]"
         require(cfg.materials.water is not None, f"{key}", f.name,
-                 "a [materials.water] table: an inflow injects water", source)
+                "a [materials.water] table: an inflow injects water", source)
         require(math.isfinite(f.speed) and f.speed > 0, f"{key}.speed", f.speed,
-                 "a jet speed > 0 in m/s", source)
+                "a jet speed > 0 in m/s", source)
         require(f.width >= n.dx * (1 - 1e-9), f"{key}.width", f.width,
-                 f"a width of at least one spacing, numerics.dx = {n.dx} m", source)
+                f"a width of at least one spacing, numerics.dx = {n.dx} m", source)
         require(math.isfinite(f.angle), f"{key}.angle", f.angle, "an angle in degrees", source)
         require(f.layers >= 0, f"{key}.layers", f.layers,
-                 "an integer ≥ 0 (0: enough to fill the kernel support)", source)
+                "an integer ≥ 0 (0: enough to fill the kernel support)", source)
         require(inside(f.position, f.position, dom.min, dom.max), f"{key}.position",
-                 f.position, "the exit's centre inside the domain", source)
+                f.position, "the exit's centre inside the domain", source)
         corners = inflow_buffer_corners(cfg, f)
         require(all(inside(c, c, dom.min, dom.max) for c in corners), f"{key}.position",
-                 f.position, "a nozzle whose buffer (width × layers·Δx behind the exit, "
-                 f"corners {[[round(v, 6) for v in c] for c in corners]}) lies inside the domain",
-                 source)
+                f.position, "a nozzle whose buffer (width × layers·Δx behind the exit, "
+                f"corners {[[round(v, 6) for v in c] for c in corners]}) lies inside the domain",
+                source)
 
 
 def _check_bodies(cfg: SceneConfig, solids, source) -> None:
@@ -165,22 +165,28 @@ def _check_bodies(cfg: SceneConfig, solids, source) -> None:
     for i, b in enumerate(cfg.bodies):
         key = f"bodies[{i}]"
         require(box_ok(b.min, b.max), f"{key}.max", b.max,
-                 f"a corner above and right of {key}.min = {list(b.min)}", source)
+                f"a corner above and right of {key}.min = {list(b.min)}", source)
         require(b.max[0] - b.min[0] >= n.dx - 1e-12 and b.max[1] - b.min[1] >= n.dx - 1e-12,
-                 f"{key}.max", b.max, f"a body at least one spacing Δx = {n.dx} wide and tall",
-                 source)
+                f"{key}.max", b.max, f"a body at least one spacing Δx = {n.dx} wide and tall",
+                source)
         require(inside(b.min, b.max, dom.min, dom.max), key, [list(b.min), list(b.max)],
-                 f"a body inside the domain {list(dom.min)}–{list(dom.max)}", source)
+                f"a body inside the domain {list(dom.min)}–{list(dom.max)}", source)
         for name, lo, hi in solids:
             require(not overlap(b.min, b.max, lo, hi), key, [list(b.min), list(b.max)],
-                     f"a body clear of the wall {name} {list(lo)}–{list(hi)}", source)
+                    f"a body clear of the wall {name} {list(lo)}–{list(hi)}", source)
+        t = cfg.tank
+        if t is not None and not t.lid:   # outside, a dummy wall holds nothing (Checks)
+            require(t.min[0] - 1e-12 <= b.min[0] and b.max[0] <= t.max[0] + 1e-12
+                    and b.min[1] >= t.min[1] - 1e-12, key, [list(b.min), list(b.max)],
+                    f"a body inside the open tank, x in [{t.min[0]}, {t.max[0]}] and "
+                    f"y ≥ {t.min[1]} (a particle that leaves it stops the run)", source)
         for j, other in enumerate(cfg.bodies[:i]):
             if porous and {b.phase, other.phase} == {"water", "soil"}:
                 continue                  # water fills the pores of a rigid porous skeleton
             require(not overlap(b.min, b.max, other.min, other.max), key,
-                     [list(b.min), list(b.max)],
-                     f"a body clear of bodies[{j}] ({other.name}) "
-                     f"{list(other.min)}–{list(other.max)}", source)
+                    [list(b.min), list(b.max)],
+                    f"a body clear of bodies[{j}] ({other.name}) "
+                    f"{list(other.min)}–{list(other.max)}", source)
 
 
 def _check_probes(cfg: SceneConfig, phases: set, source) -> None:
@@ -190,37 +196,37 @@ def _check_probes(cfg: SceneConfig, phases: set, source) -> None:
     for i, p in enumerate(cfg.probes):
         if p.reads_soil:
             require("soil" in phases, f"probes[{i}].quantity", p.quantity,
-                     "\"pressure\" or \"wall_force\": the scene has no soil", source)
+                    "\"pressure\" or \"wall_force\": the scene has no soil", source)
             require(p.extent == (0.0, 0.0), f"probes[{i}].extent", list(p.extent),
-                     "[0, 0]: a soil_vertical_stress probe reads one point", source)
+                    "[0, 0]: a soil_vertical_stress probe reads one point", source)
         else:
             require(has_water, f"probes[{i}].quantity", p.quantity,
-                     "\"soil_vertical_stress\": the scene has no water, whose pressure "
-                     f"\"{p.quantity}\" reads", source)
+                    "\"soil_vertical_stress\": the scene has no water, whose pressure "
+                    f"\"{p.quantity}\" reads", source)
         require(inside(p.position, p.position, dom.min, dom.max), f"probes[{i}].position",
-                 p.position, "a point inside the domain", source)
+                p.position, "a point inside the domain", source)
         require(p.samples >= 1, f"probes[{i}].samples", p.samples, "an integer ≥ 1", source)
         far = tuple(p.position[k] + p.extent[k] for k in range(2))
         require(inside(far, far, dom.min, dom.max), f"probes[{i}].extent", p.extent,
-                 "a face whose far end, position + extent, is inside the domain", source)
+                "a face whose far end, position + extent, is inside the domain", source)
         if p.quantity == "wall_force":
             require(math.hypot(*p.extent) >= cfg.numerics.dx * (1 - 1e-9), f"probes[{i}].extent",
-                     p.extent, "for quantity = \"wall_force\", a face on a wall at least one "
-                     f"particle spacing long (numerics.dx = {cfg.numerics.dx})", source)
+                    p.extent, "for quantity = \"wall_force\", a face on a wall at least one "
+                    f"particle spacing long (numerics.dx = {cfg.numerics.dx})", source)
             require(face_into_wall(cfg, p) is not None, f"probes[{i}].position",
-                     p.position, "for quantity = \"wall_force\", a face (position to position "
-                     "+ extent) lying on the face of a wall, with the solid on one side", source)
+                    p.position, "for quantity = \"wall_force\", a face (position to position "
+                    "+ extent) lying on the face of a wall, with the solid on one side", source)
         if p.quantity != "pressure":
             require(p.interpolation == "shepard", f"probes[{i}].interpolation",
-                     p.interpolation, "the default: interpolation applies to quantity = "
-                     "\"pressure\" only", source)
+                    p.interpolation, "the default: interpolation applies to quantity = "
+                    "\"pressure\" only", source)
 
 
 def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
     s = cfg.materials.soil
     if "soil" in phases:
         require(s is not None, "materials.soil", None,
-                 "a [materials.soil] table: the scene has soil bodies", source)
+                "a [materials.soil] table: the scene has soil bodies", source)
     if s is None:
         return
     key = "materials.soil"
@@ -243,11 +249,11 @@ def _check_soil(cfg: SceneConfig, phases: set, source) -> None:
         require(v >= 0, f"{key}.{name}", v, "a coefficient ≥ 0", source)
     if "soil" in phases and "water" in phases:
         require(0 < s.porosity < 1, f"{key}.porosity", s.porosity,
-                 "a porosity n in (0, 1): the scene couples water and soil (seepage, E28)",
-                 source)
+                "a porosity n in (0, 1): the scene couples water and soil (seepage, E28)",
+                source)
         require(s.permeability > 0, f"{key}.permeability", s.permeability,
-                 "a permeability k > 0 in m/s: the scene couples water and soil (seepage, E28)",
-                 source)
+                "a permeability k > 0 in m/s: the scene couples water and soil (seepage, E28)",
+                source)
     require(0 <= s.porosity < 1, f"{key}.porosity", s.porosity, "a porosity n in [0, 1)",
             source)
     require(s.permeability >= 0, f"{key}.permeability", s.permeability,
@@ -266,7 +272,7 @@ def _check_render(cfg: SceneConfig, source) -> None:
             "[low, high] with high ≥ low ([0, 0] for the default)", source)
     if tuple(v.region_min) != tuple(v.region_max):
         require(box_ok(v.region_min, v.region_max), "render.region_max", list(v.region_max),
-                 f"a corner above and right of render.region_min = {list(v.region_min)}", source)
+                f"a corner above and right of render.region_min = {list(v.region_min)}", source)
     require(0 < v.particle_radius <= 5, "render.particle_radius", v.particle_radius,
             "a radius in Δx, in (0, 5]", source)
     require(16 <= v.gif_width <= 4096, "render.gif_width", v.gif_width,
@@ -274,13 +280,13 @@ def _check_render(cfg: SceneConfig, source) -> None:
     phases = {b.phase for b in cfg.bodies}
     if v.color_by in ("sqrt_j2", "plastic_strain"):
         require("soil" in phases, "render.color_by", v.color_by,
-                 "a field the scene has: sqrt_j2 and plastic_strain need soil bodies; this "
-                 "scene has " + ", ".join(sorted(phases)), source)
+                "a field the scene has: sqrt_j2 and plastic_strain need soil bodies; this "
+                "scene has " + ", ".join(sorted(phases)), source)
 
 
 def _unique(names: list[str], key: str, source) -> None:
     seen = set()
     for i, name in enumerate(names):
         require(name not in seen, f"{key}[{i}].name", name, f"a name not used by another of {key}",
-                 source)
+                source)
         seen.add(name)

@@ -238,6 +238,8 @@ BAD_INPUTS = [
      "bodies[0]", "[-0.03, 0.0], [1.2, 0.6]", "a body clear of the wall tank.left"),
     ("body overlapping the tank floor", _set("bodies", 0, "min", value=[0.0, -0.02]),
      "bodies[0]", "[0.0, -0.02], [1.2, 0.6]", "a body clear of the wall tank.floor"),
+    ("body outside the open tank", _add_body("outside", [3.27, 0.0], [3.31, 0.05]),
+     "bodies[1]", "[3.27, 0.0], [3.31, 0.05]", "a body inside the open tank"),
     ("two overlapping bodies", _add_body("second", [1.0, 0.0], [1.5, 0.5]),
      "bodies[1]", "[1.0, 0.0], [1.5, 0.5]", "a body clear of bodies[0] (column)"),
     ("body thinner than dx", _set("bodies", 0, "max", value=[1.2, 0.01]),
