@@ -57,9 +57,10 @@ class Checks:
     """What a particle must satisfy after its drift: finite values, slower than its phase's
     signal speed, inside the domain, outside every wall's box (a gate's as it rises:
     ``box_lift``, None for fixed walls), and inside an open tank (``open_tank``: its inner
-    corners; None without a tank or with a lid): a dummy wall holds particles on its inner
-    side only, so one that has passed over a side wall's top leaves the tank (removed
-    with domain.outflow, else the run stops)."""
+    corners and its walls' thickness; None without a tank or with a lid): a dummy wall
+    holds particles on its inner side only, so one that has passed over a side wall's top,
+    or is outside the tank's walls altogether, has left the tank (removed with
+    domain.outflow, else the run stops)."""
 
     def __init__(self, domain_lo, domain_hi, solid_boxes, dx: float, real, box_lift=None,
                  open_tank=None):
@@ -72,10 +73,12 @@ class Checks:
                             for _, lo, hi in solid_boxes]
         self.box_lift = box_lift
         self.lifted = box_lift is not None
-        # past a side wall's inner face or under the floor's by more than half a spacing
+        # over a side wall: above its top and past its inner face by more than half a
+        # spacing; outside the tank: past the walls' outer faces by as much
         self.has_open_tank = open_tank is not None
-        self.open_tank = None if open_tank is None else (
-            (open_tank[0][0] - m, open_tank[0][1] - m), open_tank[1][0] + m)
+        if self.has_open_tank:
+            (x0, y0), (x1, y1), d = open_tank
+            self.open_tank = ((x0 - m, x1 + m, y1), (x0 - d - m, x1 + d + m, y0 - d - m))
         self.failure = ti.field(ti.i32, shape=())
 
     @ti.func
@@ -107,8 +110,10 @@ class Checks:
                 if lo[0] < x[0] < hi[0] and lo[1] + lift < x[1] < hi[1] + lift:
                     code = 4
             if ti.static(self.has_open_tank):
-                lo, right = ti.static(self.open_tank)
-                if code == 0 and not (lo[0] <= x[0] <= right and x[1] >= lo[1]):
+                inner, outer = ti.static(self.open_tank)
+                over = x[1] > inner[2] and not (inner[0] <= x[0] <= inner[1])
+                outside = not (outer[0] <= x[0] <= outer[1] and x[1] >= outer[2])
+                if code == 0 and (over or outside):
                     code = SPILLED
         return code
 
@@ -116,8 +121,10 @@ class Checks:
     def for_scene(cls, scene, real, walls=None):
         """The checks of ``scene``: its domain, its walls' boxes (``walls``: GhostWalls,
         whose gate's lift they follow), its tank if open."""
+        from ..config.geometry import wall_layers
         cfg = scene.cfg
-        tank = (cfg.tank.min, cfg.tank.max) if cfg.tank and not cfg.tank.lid else None
+        tank = ((cfg.tank.min, cfg.tank.max, wall_layers(cfg) * cfg.numerics.dx)
+                if cfg.tank and not cfg.tank.lid else None)
         return cls(cfg.domain.min, cfg.domain.max, scene.solid_boxes, cfg.numerics.dx, real,
                    walls.box_lift if walls is not None else None, tank)
 
