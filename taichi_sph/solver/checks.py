@@ -18,12 +18,12 @@ FAILURES = {1: "a non-finite position, velocity, density or stress (NaN/inf)",
             4: "a particle through a wall (past its first ghost layer)",
             5: "no free particle slot for an inflow's next particle: raise run.max_particles "
                "(or let water leave through domain.outflow)",
-            6: "a particle over a side wall of the open tank, outside it: raise tank.max, "
-               "or set domain.outflow = true to remove what spills"}
+            6: "a particle outside the open tank, past its walls' outer faces (over a wall's "
+               "top): raise tank.max, or set domain.outflow = true to remove what spills"}
 NO_FAILURE = 2**31 - 1
 PHASE_NAMES = PHASES              # a failure's key: (id · 2 + PHASE_CODE) · 8 + code
 OUTSIDE_DOMAIN = 3
-SPILLED = 6          # over the open tank's side wall: removed with domain.outflow, as code 3
+SPILLED = 6          # outside the open tank's walls: removed with domain.outflow, as code 3
 
 
 class InstabilityError(RuntimeError):
@@ -58,9 +58,9 @@ class Checks:
     signal speed, inside the domain, outside every wall's box (a gate's as it rises:
     ``box_lift``, None for fixed walls), and inside an open tank (``open_tank``: its inner
     corners and its walls' thickness; None without a tank or with a lid): a dummy wall
-    holds particles on its inner side only, so one that has passed over a side wall's top,
-    or is outside the tank's walls altogether, has left the tank (removed with
-    domain.outflow, else the run stops)."""
+    holds particles on its wetted faces only (the inner faces and the side walls' tops), so
+    one past the walls' outer faces has left the tank, over a wall's top or through it
+    (removed with domain.outflow, else the run stops)."""
 
     def __init__(self, domain_lo, domain_hi, solid_boxes, dx: float, real, box_lift=None,
                  open_tank=None):
@@ -73,12 +73,12 @@ class Checks:
                             for _, lo, hi in solid_boxes]
         self.box_lift = box_lift
         self.lifted = box_lift is not None
-        # over a side wall: above its top and past its inner face by more than half a
-        # spacing; outside the tank: past the walls' outer faces by as much
+        # outside the tank: past the walls' outer faces (no ghost lies beyond them, so
+        # nothing there holds a particle)
         self.has_open_tank = open_tank is not None
         if self.has_open_tank:
-            (x0, y0), (x1, y1), d = open_tank
-            self.open_tank = ((x0 - m, x1 + m, y1), (x0 - d - m, x1 + d + m, y0 - d - m))
+            (x0, y0), (x1, _), d = open_tank
+            self.open_tank = (x0 - d, x1 + d, y0 - d)
         self.failure = ti.field(ti.i32, shape=())
 
     @ti.func
@@ -110,10 +110,8 @@ class Checks:
                 if lo[0] < x[0] < hi[0] and lo[1] + lift < x[1] < hi[1] + lift:
                     code = 4
             if ti.static(self.has_open_tank):
-                inner, outer = ti.static(self.open_tank)
-                over = x[1] > inner[2] and not (inner[0] <= x[0] <= inner[1])
-                outside = not (outer[0] <= x[0] <= outer[1] and x[1] >= outer[2])
-                if code == 0 and (over or outside):
+                left, right, bottom = ti.static(self.open_tank)
+                if code == 0 and not (left <= x[0] <= right and x[1] >= bottom):
                     code = SPILLED
         return code
 

@@ -69,12 +69,13 @@ def _thrown_over_the_wall(outflow: bool):
 
 
 def test_water_over_an_open_tanks_wall_stops_the_run_or_leaves_through_the_outflow(tmp_path):
-    """A dummy wall holds water on its inner side only: water that passes over a side
-    wall's top stops the run, naming the keys that let it go (a taller tank or
-    domain.outflow); with domain.outflow it is removed as it passes, and the count adds up.
-    The block starts 4-7 cm above the wall's top and reaches it at about 0.05 s."""
+    """A dummy wall holds water on its wetted faces only: water that passes over a side
+    wall's top and beyond its outer face stops the run, naming the keys that let it go (a
+    taller tank or domain.outflow); with domain.outflow it is removed as it passes, and the
+    count adds up. The block starts 4-7 cm above the wall's top and passes it at about
+    0.05 s."""
     from taichi_sph.solver.simulation import InstabilityError
-    with pytest.raises(InstabilityError, match="over a side wall.*tank.max.*domain.outflow") as e:
+    with pytest.raises(InstabilityError, match="outside the open tank.*tank.max.*domain.outflow") as e:
         run_case(_thrown_over_the_wall(False), tmp_path / "stop", progress=False)
     assert e.value.position[0] > 0.2 and e.value.position[1] > 0.05
     run_case(_thrown_over_the_wall(True), tmp_path / "go", progress=False)

@@ -1,6 +1,6 @@
-"""solver.checks.Checks on single points: where a particle is inside a wall (code 4), over
-an open tank's side wall or outside its walls (code 6, what domain.outflow removes), and
-where it is still in the tank (0), at the dam break's tank and spacing."""
+"""solver.checks.Checks on single points: where a particle is inside a wall (code 4),
+outside an open tank's walls (code 6, what domain.outflow removes), and where it is still
+in the tank or on a wall's wetted top (0), at the dam break's tank and spacing."""
 import pytest
 
 from taichi_sph.config import load_config
@@ -13,12 +13,14 @@ DX = 0.03          # the tank's walls: ceil(2 · 1.2) = 3 layers, 9 cm thick
 @pytest.mark.parametrize("point, code", [
     ((3.2, 1.0), 0),                  # in the tank
     ((3.2, 1.9), 0),                  # above the tank, inside its walls' faces: open top
-    ((3.24, 1.79), 0),                # under the right wall's top corner, 2 cm in: the band
+    ((3.24, 1.79), 0),                # under the right wall's top corner, 2 cm in
     ((3.25, 1.0), 4),                 # inside the right wall
-    ((3.25, 1.81), SPILLED),          # over the right wall's top
-    ((-0.05, 1.85), SPILLED),         # over the left wall's top
+    ((3.25, 1.81), 0),                # on the right wall's top, its wetted face
+    ((3.305, 1.81), 0),               # on the right wall's top, its last ghost's half
+    ((3.315, 1.81), SPILLED),         # past the right wall's top, over its outer face
+    ((-0.095, 1.85), SPILLED),        # past the left wall's top
     ((3.33, 0.5), SPILLED),           # fallen outside the right wall
-    ((1.0, -0.2), SPILLED),           # under the floor
+    ((1.0, -0.095), SPILLED),         # under the floor
     ((1.0, -0.05), 4),                # inside the floor
 ])
 def test_a_point_is_in_the_tank_in_a_wall_or_spilled(taichi_cpu, point, code):
