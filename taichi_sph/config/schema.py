@@ -266,9 +266,9 @@ class DomainConfig:
     min: Vec2 = doc("lower-left corner of the simulated region, m; a particle leaving it stops the run",
                     required=True)
     max: Vec2 = doc("upper-right corner of the simulated region, m", required=True)
-    outflow: bool = doc("water and soil that leave the domain, or an open tank over a side "
-                        "wall's top, are removed and their slots reused, instead of stopping "
-                        "the run", False)
+    outflow: bool = doc("water and soil that leave the domain, or an open tank (past its "
+                        "walls' outer faces: over a wall's top), are removed and their slots "
+                        "reused, instead of stopping the run", False)
 
 
 @dataclass(frozen=True, kw_only=True)
