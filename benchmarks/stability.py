@@ -135,9 +135,7 @@ GROUP_DAYS = ("The cfl, violent, jitter and walls groups ran on 2026-12-23 (comm
               "fallen outside the tank, where a dummy wall holds nothing, and leaked "
               "through the floor's outer end). Those rows ran beside "
               "other work on the same two cores: their run s are high. The long group ran on "
-              "2026-12-16/17 with the defaults of then: the water's mirror ghosts (now "
-              "numerics.water_wall = \"mirror_ghosts\"), the soil without its wall repulsion "
-              "and density diffusion.")
+              "2026-12-23 too, with the same code and defaults, after the others.")
 WALLS_NOTE = (
     "Two mechanisms, measured on 2026-12-20 (the column of aspect 3 at Δx = 4 mm). Without "
     "the repulsive wall force a grain passes the back wall's first ghost layer at "
@@ -204,6 +202,9 @@ def still_water_lines(long_rows: list[dict]) -> list[str]:
     lines.append("")
     if over_any:
         lines += [
+            "With the dummy-particle walls (2026-12-23) the H/Δx = 20 tank's largest speed is "
+            "1.10% of sqrt(gH) and its energy ends 1.0e-3 E0 above its start; with the mirror "
+            "ghosts (2026-12-16), 1.12% and 1.96e-3 E0, as read below.", "",
             "Where the tank passes the bound it is not blowing up. The square lattice it starts "
             "from is a metastable packing for SPH's pressure forces: read from the H/Δx = 20 "
             "row's frames (2026-12-16), the particles hold it to t ≈ 20 s (t·sqrt(g/H) ≈ 90; "
