@@ -56,8 +56,9 @@ def instability(key: int, step: int, time: float, phases: dict) -> InstabilityEr
 class Checks:
     """What a particle must satisfy after its drift: finite values, slower than its phase's
     signal speed, inside the domain, outside every wall's box (a gate's as it rises:
-    ``box_lift``, None for fixed walls), and inside an open tank (``open_tank``: its inner
-    corners and its walls' thickness; None without a tank or with a lid): a dummy wall
+    ``box_lift``, None for fixed walls), and inside an open tank (``open_tank``: the left
+    and right of its walls' outer faces and its floor's underside; None without a tank or
+    with a lid): a dummy wall
     holds particles on its wetted faces only (the inner faces and the side walls' tops), so
     one past the walls' outer faces has left the tank, over a wall's top or through it
     (removed with domain.outflow, else the run stops)."""
@@ -76,9 +77,7 @@ class Checks:
         # outside the tank: past the walls' outer faces (no ghost lies beyond them, so
         # nothing there holds a particle)
         self.has_open_tank = open_tank is not None
-        if self.has_open_tank:
-            (x0, y0), (x1, _), d = open_tank
-            self.open_tank = (x0 - d, x1 + d, y0 - d)
+        self.open_tank = open_tank
         self.failure = ti.field(ti.i32, shape=())
 
     @ti.func
@@ -118,11 +117,14 @@ class Checks:
     @classmethod
     def for_scene(cls, scene, real, walls=None):
         """The checks of ``scene``: its domain, its walls' boxes (``walls``: GhostWalls,
-        whose gate's lift they follow), its tank if open."""
-        from ..config.geometry import wall_layers
+        whose gate's lift they follow), its tank if open (the floor's box spans it, walls
+        included)."""
         cfg = scene.cfg
-        tank = ((cfg.tank.min, cfg.tank.max, wall_layers(cfg) * cfg.numerics.dx)
-                if cfg.tank and not cfg.tank.lid else None)
+        tank = None
+        if cfg.tank and not cfg.tank.lid:
+            (floor_lo, floor_hi), = [(lo, hi) for name, lo, hi in scene.solid_boxes
+                                     if name == "tank.floor"]
+            tank = (floor_lo[0], floor_hi[0], floor_lo[1])
         return cls(cfg.domain.min, cfg.domain.max, scene.solid_boxes, cfg.numerics.dx, real,
                    walls.box_lift if walls is not None else None, tank)
 

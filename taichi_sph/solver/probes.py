@@ -72,17 +72,20 @@ class Probes:
         """The block's first ``rows`` samples: their times (s) and each probe's reading,
         (rows, probes) in Pa, in config order, a sensor of finite size the mean of its
         points; a sample repeating the time before it (``last_time`` for the first: its
-        step did not run) is left out, as are those of a failed step (at ``failed_at``)."""
+        step did not run) is left out, as are those of a failed step (at ``failed_at``).
+        Returns them and the time of the block's last sample (``last_time`` if none), the
+        next read's ``last_time``."""
         times = self.times.to_numpy()[:rows]
         points = self.values.to_numpy()[:rows].astype(np.float64)
         self.reset()
+        newest = float(times[-1]) if rows else last_time
         keep = times != np.concatenate([[last_time], times[:-1]])
         if failed_at is not None:
             keep &= times < failed_at
         times, points = times[keep], points[keep]
         sums = np.zeros((points.shape[0], len(self.names)))
         np.add.at(sums.T, self.owner, points.T)
-        return times, sums / self.counts
+        return times, sums / self.counts, newest
 
     @ti.kernel
     def sample(self):

@@ -265,10 +265,10 @@ class Simulation:
         its points. A sample taken after a step that did not run (its gate closed: the
         batch went past a stop) repeats the time before it and is left out, as is the
         sample of a step that failed."""
-        rows, self.probe_rows, last = self.probe_rows, 0, self.last_probe_time
-        if rows:
-            self.last_probe_time = float(self.probes.times[rows - 1])
-        return self.probes.read(rows, last, self.failed_at)
+        rows, self.probe_rows = self.probe_rows, 0
+        times, readings, self.last_probe_time = self.probes.read(rows, self.last_probe_time,
+                                                                 self.failed_at)
+        return times, readings
 
     def counters(self) -> dict[str, int]:
         """With inflows or outflow: the water injected and removed so far, and the soil
