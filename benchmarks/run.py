@@ -221,6 +221,9 @@ def grain_config(quick: bool) -> str:
                                      "cohesion": 0.0, "porosity": 0.47, "permeability": 5.0e-4}
         data["bodies"].append({"name": "grain", "phase": "soil", "min": [2.6, 0.0],
                                "max": [2.69, 0.09]})      # 3 spacings at H/Δx = 20; more finer
+        # the front thrown up by the grain sends spray over the right wall at H/Δx = 80:
+        # it is removed (and counted) rather than stopping the run
+        data["domain"]["outflow"] = True
     return _derived_dam_break(quick, "dam_break_soil_grain",
                               "the dam break with a 3 x 3 grain of sand: what skipping saves",
                               add_grain)
@@ -271,7 +274,7 @@ def plan(quick: bool, finest: bool, only: list[str] | None = None):
             for series, overrides in case.options.items():
                 for rung in case.option_rungs:
                     rows.append((case, series, rung, case.base + rungs[rung] + overrides))
-    if not only or "dam_break" in only:
+    if not only or "dam_break" in only or GRAIN in only:
         dam = CASE_BY_NAME["dam_break"]
         for rung in (dam.quick[:1] if quick else tuple(dam.rungs)):
             rows.append((dam, GRAIN, rung, dam.base + dam.rungs[rung]))
@@ -379,7 +382,9 @@ def skip_table(rows: list[dict]) -> list[str]:
              "pass: README, \"What each scene runs\") against the same scene with a 3 × 3 grain "
              "of sand on the floor at x = 2.6 m (a few more at finer spacings), so that the "
              "soil's sort, walls, rates and leap-frog and the coupling terms in the water's "
-             "loop all compile and run. Time per step of the stepping loop.", "",
+             "loop all compile and run; with domain.outflow, since the front the grain throws up "
+             "sends spray over the right wall at H/Δx = 80. Time per step of the stepping "
+             "loop.", "",
              "| resolution | water | soil in the grain | ms per step, water only | ms per step, "
              "with the grain | cost of not skipping | compile s, water only / with grain |",
              "|---|---|---|---|---|---|---|"]
@@ -600,7 +605,7 @@ def main():
     ap.add_argument("--finest", action="store_true",
                     help="add a finer rung to the soil collapse, erodible dam break and jets")
     ap.add_argument("--only", metavar="CASE", action="append",
-                    choices=list(CASE_BY_NAME) + [SCALING],
+                    choices=list(CASE_BY_NAME) + [GRAIN, SCALING],
                     help="run only this case's rows (repeatable), keeping the others' rows")
     ap.add_argument("--table-only", action="store_true",
                     help="rewrite the table and figures from the results file")
