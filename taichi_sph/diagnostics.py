@@ -1,6 +1,8 @@
 """Whole-scene diagnostics computed on the host (float64): energy, front, speed.
 
-numpy only, from the arrays ``Simulation.water_state`` returns.
+numpy only, from the arrays ``Simulation.water_state`` and ``soil_state`` return (or a
+frame's): for a script that reads a run's frames. series.csv holds the same sums, taken on
+the device (solver/series.py) and checked against these (tests/physics/test_series_sums.py).
 """
 from __future__ import annotations
 

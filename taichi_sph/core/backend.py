@@ -1,6 +1,7 @@
 """Starting Taichi on the backend a config or the command line asks for."""
 import re
 
+import numpy as np
 import taichi as ti
 
 
@@ -56,9 +57,10 @@ class Launcher:
     Taichi's ``kernel(*args)`` checks its arguments, looks the compiled kernel up and builds
     a launch context at each call: about 0.2 ms here, as much as a small scene's whole step.
     Once the kernel has compiled (the first call goes through Taichi as usual), this keeps
-    the compiled kernel and launches it directly with the scalar arguments' values (``kinds``:
-    "f" or "i" each). Taichi 1.7's program interface; where it is not there (another Taichi),
-    every call goes through Taichi's own path, as before.
+    the compiled kernel and launches it directly with the arguments' values (``kinds``: "f"
+    or "i" for a scalar, "a" for a C-contiguous numpy array, each). Taichi 1.7's program
+    interface; where it is not there (another Taichi), every call goes through Taichi's own
+    path, as before.
     """
 
     def __init__(self, bound_kernel, kinds: str = ""):
@@ -82,14 +84,40 @@ class Launcher:
         t_kernel = primal.compiled_kernels[key]
         prog = impl.get_runtime().prog
         compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
-        setters = [(k, kind == "f") for k, kind in enumerate(self.kinds)]
+        kinds = list(enumerate(self.kinds))
 
         def launch(*values):
             ctx = t_kernel.make_launch_context()
-            for (k, is_float), value in zip(setters, values):
-                if is_float:
+            for (k, kind), value in zip(kinds, values):
+                if kind == "f":
                     ctx.set_arg_float((k,), float(value))
-                else:
+                elif kind == "i":
                     ctx.set_arg_int((k,), int(value))
+                else:                   # as Taichi passes a numpy array
+                    ctx.set_arg_external_array_with_shape((k,), int(value.ctypes.data),
+                                                          value.nbytes, value.shape, 0)
             prog.launch_kernel(compiled, ctx)
         return launch
+
+
+@ti.data_oriented
+class FieldReader:
+    """A small f64 field read back into a numpy array of its shape in one direct launch
+    (``Launcher``): Taichi's ``to_numpy`` takes about 0.3 ms a call here, as long as a small
+    scene's step, and a run reads its status and its series' sums often."""
+
+    def __init__(self, field):
+        self.field = field
+        self._launch = Launcher(self._copy, "a")
+
+    def read(self) -> np.ndarray:
+        out = np.zeros(self.field.shape, dtype=np.float64)
+        self._launch(out)
+        ti.sync()         # as to_numpy does: a device backend copies back by then
+        return out
+
+    @ti.kernel
+    def _copy(self, out: ti.types.ndarray(dtype=ti.f64)):
+        ti.loop_config(serialize=True)       # a few numbers: no thread pool's round trip
+        for I in ti.grouped(ti.ndrange(*self.field.shape)):
+            out[I] = self.field[I]

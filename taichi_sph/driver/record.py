@@ -9,9 +9,8 @@ import math
 
 import numpy as np
 
-from .. import diagnostics
 from ..config.schema import PHASE_CODE, SceneConfig
-from .runaway import Runaway
+from .runaway import Runaway, fastest_of
 
 # What a frame keeps of each phase (npz and VTK; the renderer reads these names).
 FRAME_FIELDS = {"water": ("x", "v", "rho", "p", "mass"),
@@ -90,16 +89,17 @@ def _particle_frame(states: dict[str, dict]):
     return codes, arrays
 
 
-def energy(cfg: SceneConfig, plan, states: dict) -> dict:
-    """The energy of every phase of the scene, summed (J per m of depth)."""
-    parts = []
-    if "water" in states:
-        parts.append(diagnostics.water_energy(states["water"], cfg.numerics.gravity,
-                                              cfg.materials.water.density, plan.sound_speed.value))
-    if "soil" in states:
-        parts.append(diagnostics.soil_energy(states["soil"], cfg.numerics.gravity,
-                                             plan.soil.shear_modulus, plan.soil.bulk_modulus))
-    return {k: sum(e[k] for e in parts) for k in parts[0]}
+def series_values(sums: dict[str, dict], phases: list[str], dx: float) -> list[float]:
+    """A row of series.csv after its time, from the phases' sums on the device
+    (solver/series.py): the energies of all phases summed (J per m of depth), the first
+    phase's front (its largest x plus half a spacing), the fastest speed, the live counts."""
+    parts = [sums[p] for p in phases]
+    energies = [sum(s[k] for s in parts) for k in ("kinetic", "potential", "internal")]
+    total = sum(s["kinetic"] + s["potential"] + s["internal"] for s in parts)
+    first = parts[0]
+    front = first["max_x"] + 0.5 * dx if first["count"] > 0 else float("nan")
+    fastest = max((s["max_speed2"] for s in parts if s["count"] > 0), default=0.0)
+    return [*energies, total, front, math.sqrt(fastest), *[int(s["count"]) for s in parts]]
 
 
 class Recorder:
@@ -153,26 +153,21 @@ class Recorder:
         want_series = self.series_clock.due(t, force=final)
         want_frame = self.frame_clock is not None and self.frame_clock.due(t, force=final)
         want_video = self.video is not None and self.video_clock.due(t, force=final)
-        if not (want_series or want_frame or want_video):
-            return
-        states = phase_states(sim, self.phases)
-        phase, arrays = frame_of(states, sim)
-        if want_video:
-            self.video.add(t, phase, arrays)
         if want_series:
-            self._series_row(t, states, arrays)
-        if want_frame:
-            self.folder.write_frame(t, phase, arrays)
+            self._series_row(t)
+        if want_frame or want_video:
+            phase, arrays = frame_of(phase_states(sim, self.phases), sim)
+            if want_video:
+                self.video.add(t, phase, arrays)
+            if want_frame:
+                self.folder.write_frame(t, phase, arrays)
 
-    def _series_row(self, t: float, states: dict, arrays: dict) -> None:
-        e = energy(self.cfg, self.plan, states)
-        self.runaway.check(e["total"], states)
-        self.series.write([t, e["kinetic"], e["potential"], e["internal"], e["total"],
-                           diagnostics.front_position(states[self.phases[0]]["x"],
-                                                      self.cfg.numerics.dx),
-                           diagnostics.max_speed(arrays["v"]),
-                           *[states[p]["x"].shape[0] for p in self.phases],
-                           *self.sim.counters().values()])
+    def _series_row(self, t: float) -> None:
+        """Summed on the device (solver/series.py): a few numbers read, not the state."""
+        sums = self.sim.series.read()
+        values = series_values(sums, self.phases, self.cfg.numerics.dx)
+        self.runaway.check(values[3], fastest_of(sums))
+        self.series.write([t, *values, *self.sim.counters().values()])
 
     def last_state(self, status: str) -> None:
         """The state a run stopped in, as a frame named for ``status`` (and the video's last

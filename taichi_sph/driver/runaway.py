@@ -2,10 +2,32 @@
 from __future__ import annotations
 
 import math
-
-import numpy as np
+from typing import NamedTuple
 
 from ..config.schema import SceneConfig
+
+
+class Fastest(NamedTuple):
+    """The fastest particle of a scene: its speed (m/s), phase, id, position and velocity."""
+    speed: float
+    phase: str
+    particle: int
+    x: tuple
+    v: tuple
+
+
+def fastest_of(sums: dict[str, dict]) -> Fastest | None:
+    """The fastest particle of the phases' series sums (solver/series.py, by phase), None
+    in a scene without particles."""
+    best = None
+    for phase, s in sums.items():
+        if s["count"] > 0:
+            candidate = Fastest(math.sqrt(s["max_speed2"]), phase, int(s["fastest_id"]),
+                                (s["fastest_x"], s["fastest_y"]),
+                                (s["fastest_vx"], s["fastest_vy"]))
+            if best is None or candidate.speed > best.speed:
+                best = candidate
+    return best
 
 
 def inflow_speed_limit(cfg: SceneConfig) -> float | None:
@@ -30,34 +52,23 @@ class Runaway:
         self.start = None
         self.speed_limit = inflow_speed_limit(cfg)
 
-    def check(self, energy: float, states: dict[str, dict]) -> None:
+    def check(self, energy: float, fastest: Fastest | None) -> None:
+        """At a row of series.csv: its total energy, and the fastest particle."""
         if self.start is None:
             self.start = energy
             return
+        if fastest is None:
+            return
         if self.speed_limit is not None:
-            speed, phase, k = self._fastest(states)
-            if speed > self.speed_limit:
-                self._stop(states, phase, k, "a particle faster than twice the jet plus free "
-                           f"fall over the domain, {self.speed_limit:.3g} m/s")
+            if fastest.speed > self.speed_limit:
+                self._stop(fastest, "a particle faster than twice the jet plus free fall over "
+                           f"the domain, {self.speed_limit:.3g} m/s")
         elif self.fraction > 0 and energy - self.start > self.fraction * abs(self.start):
-            _, phase, k = self._fastest(states)
-            self._stop(states, phase, k,
+            self._stop(fastest,
                        f"the energy rose {(energy - self.start) / abs(self.start):.1%} above "
                        f"its start (run.max_energy_rise = {self.fraction:g})")
 
-    @staticmethod
-    def _fastest(states: dict[str, dict]) -> tuple[float, str, int]:
-        """(speed, phase, index) of the fastest particle of any phase."""
-        best = (-1.0, "", 0)
-        for phase, st in states.items():
-            if st["v"].shape[0]:
-                speed = np.hypot(*st["v"].T)
-                k = int(np.argmax(speed))
-                best = max(best, (float(speed[k]), phase, k))
-        return best
-
-    def _stop(self, states, phase: str, k: int, reason: str):
+    def _stop(self, fastest: Fastest, reason: str):
         from ..solver.checks import InstabilityError
-        st = states[phase]
-        raise InstabilityError(self.sim.steps, self.sim.time, k, reason, st["x"][k],
-                               st["v"][k], phase)
+        raise InstabilityError(self.sim.steps, self.sim.time, fastest.particle, reason,
+                               fastest.x, fastest.v, fastest.phase)

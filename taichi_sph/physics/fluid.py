@@ -16,6 +16,25 @@ def linear_eos_pressure(rho, rho0, c0):
 
 
 @ti.func
+def compressional_energy_per_mass(rho, rho0, c0):
+    """The energy per mass stored by compressing water under E8, e(ρ) = ∫ p/ρ² dρ =
+    c_f0² [ln(ρ/ρ_0) + ρ_0/ρ - 1] ≥ 0, in f64 and without the logarithm (a device may have
+    none in f64): with z = (ρ - ρ_0)/(ρ + ρ_0), ln(ρ/ρ_0) = 2 atanh z, so e = c_f0² [2z²/(1 + z)
+    + 2 Σ_{k≥1} z^{2k+1}/(2k + 1)], each term positive, summed until it stops counting."""
+    rho_f, rho0_f, c0_f = ti.cast(rho, ti.f64), ti.cast(rho0, ti.f64), ti.cast(c0, ti.f64)
+    z = (rho_f - rho0_f) / (rho_f + rho0_f)
+    e = 2.0 * z * z / (1.0 + z)
+    power, z2 = z, z * z
+    for k in range(1, 400):          # |z| ≤ 1/3 (ρ within ρ_0/2 and 2ρ_0): 18 terms
+        power *= z2
+        term = 2.0 * power / (2.0 * k + 1.0)
+        e += term
+        if ti.abs(term) <= 1e-17 * ti.abs(e):
+            break
+    return c0_f * c0_f * e
+
+
+@ti.func
 def continuity_term(rho_i, volume_j, v_ij, grad_w):
     """One pair's share of E2's continuity: ρ_i V_j (v_i - v_j)·∇_i W_ij."""
     return rho_i * volume_j * v_ij.dot(grad_w)

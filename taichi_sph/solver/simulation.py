@@ -24,7 +24,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from ..core.backend import Launcher
+from ..core.backend import FieldReader, Launcher
 from ..core.grid import Grid
 from ..core.kernels import SUPPORT
 from ..core.neighbours import Neighbourhood
@@ -33,6 +33,7 @@ from .coupling import InterfaceSums
 from .inflow import Inflows
 from .plan import Plan
 from .probes import PROBE_BLOCK, Probes
+from .series import SeriesSums
 from .soil import SoilPhase
 from .timestep import STATUS, Clock
 from .walls import GhostWalls
@@ -94,6 +95,7 @@ class Simulation:
         # else when the host says (sample_probes)
         self.probes_every_step = plan.has_probes and probes_every_step
         self.probe_names = self.probes.names if self.probes is not None else []
+        self.series = SeriesSums.for_scene(cfg, plan, self.water, self.soil)  # series.csv's
 
         self._eos = {"rho0": 0.0, "c0": 0.0}        # for the outputs' pressure (E8)
         if plan.has_water:
@@ -108,6 +110,7 @@ class Simulation:
         # the step and the probes' sampling, launched without Taichi's per-call checks
         self._launch_step = Launcher(self._step, "fi")
         self._launch_sample = Launcher(self.probes.sample) if self.probes is not None else None
+        self._status = FieldReader(self.clock.status)
         self.reset()
 
     def reset(self) -> None:
@@ -226,7 +229,7 @@ class Simulation:
                     launch_sample()
             if self.probes_every_step:
                 self.probe_rows += batch
-            status = self.clock.status.to_numpy()
+            status = self._status.read()
             self.time = float(status[_COLUMN["time"]])
             self.steps = int(status[_COLUMN["steps"]])
             self.particle_steps = float(status[_COLUMN["particle_steps"]])

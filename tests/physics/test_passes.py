@@ -11,8 +11,8 @@ pytestmark = pytest.mark.physics
 TAICHI_OWN = ("snode_", "ext_arr_", "fill_", "tensor_to_", "matrix_to_", "vector_to_",
               "ndarray_", "field_")
 # the solver's kernels that are not the step: the initial sorts, the ghosts at t = 0, the
-# probes
-SETUP = {"_sort_kernel", "_ghosts_now", "sample"}
+# probes, the series' sums (solver/series.py) and the status' read-back
+SETUP = {"_sort_kernel", "_ghosts_now", "sample", "_sample", "_copy"}
 
 
 def _run(tmp_path, overrides, config="configs/dam_break.toml", dx=0.05, end_time=0.02):

@@ -54,3 +54,31 @@ def test_e9_takes_the_fastest_initial_body_as_u_max():
     assert c.u_max == pytest.approx(4.0)
     assert c.e9_minimum == pytest.approx(40.0)
     assert c.value == pytest.approx(34.3) and not c.derived
+
+
+def test_the_devices_compressional_energy_is_the_hosts(taichi_cpu_f64):
+    """physics.fluid.compressional_energy_per_mass (the series' sums on the device, with no
+    logarithm) against c_f0² [ln(ρ/ρ_0) + ρ_0/ρ - 1] in numpy from ρ_0/2 to 2ρ_0, with f64
+    and with f32 densities (an f32 run's): within the rounding of numpy's form, whose terms
+    cancel (4 ulps of its largest), and exactly 0 at ρ_0."""
+    ti = taichi_cpu_f64
+    from taichi_sph.physics.fluid import compressional_energy_per_mass
+    rho0, c0 = 1000.0, 25.0
+    rho = np.concatenate([np.linspace(500.0, 2000.0, 301), [rho0, 999.9, 1000.1]])
+    f64, f32 = ti.field(ti.f64, shape=rho.size), ti.field(ti.f32, shape=rho.size)
+    e64, e32 = ti.field(ti.f64, shape=rho.size), ti.field(ti.f64, shape=rho.size)
+    f64.from_numpy(rho)
+    f32.from_numpy(rho.astype(np.float32))
+
+    @ti.kernel
+    def run():
+        for i in f64:
+            e64[i] = compressional_energy_per_mass(f64[i], rho0, c0)
+            e32[i] = compressional_energy_per_mass(f32[i], rho0, c0)
+
+    run()
+    for device, r in ((e64, rho), (e32, rho.astype(np.float32).astype(np.float64))):
+        rounding = 4 * np.finfo(float).eps * c0 ** 2 * (1 + np.abs(np.log(r / rho0)) + rho0 / r)
+        assert np.all(np.abs(device.to_numpy() - internal_energy_per_mass(r, rho0, c0))
+                      <= rounding)
+    assert e64[301] == 0.0 and e64.to_numpy().min() == 0.0

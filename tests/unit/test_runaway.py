@@ -5,11 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
 from taichi_sph.config import load_config
-from taichi_sph.driver.runaway import Runaway
+from taichi_sph.driver.runaway import Runaway, fastest_of
 from taichi_sph.solver.simulation import InstabilityError
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -17,8 +16,12 @@ SIM = SimpleNamespace(steps=120, time=0.25)
 
 
 def _states(speeds):
-    v = np.column_stack([speeds, np.zeros(len(speeds))])
-    return {"water": {"x": np.zeros((len(speeds), 2)), "v": v}}
+    """The fastest of water particles 0, 1, ... moving along x at ``speeds``, as the series'
+    sums on the device give it (solver/series.py)."""
+    k = max(range(len(speeds)), key=lambda i: (speeds[i], -i))
+    return fastest_of({"water": {"count": len(speeds), "max_speed2": speeds[k] ** 2,
+                                 "fastest_id": k, "fastest_x": 0.1 * k, "fastest_y": 0.0,
+                                 "fastest_vx": speeds[k], "fastest_vy": 0.0}})
 
 
 def test_energy_rising_past_its_bound_stops_the_run_at_the_fastest_particle():
@@ -30,6 +33,7 @@ def test_energy_rising_past_its_bound_stops_the_run_at_the_fastest_particle():
     with pytest.raises(InstabilityError) as err:
         check.check(106.0, _states([1.0, 3.0, 2.0]))
     assert err.value.particle == 1 and err.value.step == 120
+    assert tuple(err.value.position) == (0.1, 0.0) and tuple(err.value.velocity) == (3.0, 0.0)
     assert "energy rose 6.0% above its start" in str(err.value)
 
 
