@@ -23,6 +23,21 @@ class Pass:
 
 
 @dataclass(frozen=True)
+class WallModel:
+    """The walls' options, decoded once from ``numerics`` (GhostWalls and the water read
+    these, never the config): the water's wall model and how its ghosts sample, mirror,
+    hold and push."""
+    water_wall: str          # numerics.water_wall: adami2012 (dummies) or mirror_ghosts
+    ghost_sampling: str      # mirror_point or ghost_position (E30–E31)
+    normal: str              # wall_normal: the mirror ghosts' free-slip normal
+    tension: str             # wall_tension: hold_off_face or push_only
+    viscosity: bool          # E3–E6 in the water–ghost pair (wall_artificial_viscosity)
+    gradient: str            # wall_gradient: kernel or capped
+    density_diffusion: bool  # the δ-SPH term with ghosts too (with a density diffusion on)
+    continuity: str          # wall_continuity: as_written or renormalised
+
+
+@dataclass(frozen=True)
 class Plan:
     has_water: bool
     has_soil: bool
@@ -39,6 +54,11 @@ class Plan:
     soil: derived.SoilConstants | None
     stress_diffusion: str
     limits: derived.TimeStepLimits
+    kernel: str = "cubic_spline"               # numerics.kernel
+    particle_shifting: str = "none"           # numerics.particle_shifting, water only
+    interface_stress: str = "water_pressure"  # numerics.interface_stress, coupled only
+    stress_diffusion_region: str = "interior"  # numerics.stress_diffusion_region
+    walls: WallModel | None = None            # the walls' options, with walls
     passes: tuple[Pass, ...] = field(default_factory=tuple)
 
     @property
@@ -70,7 +90,15 @@ def build_plan(cfg: SceneConfig, counts: dict[str, int]) -> Plan:
                            and cfg.materials.water.dynamic_viscosity > 0 else "none"),
         sound_speed=c0, soil=soil,
         stress_diffusion=n.stress_diffusion if has_soil and not rigid_skeleton else "none",
-        limits=derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf")))
+        limits=derived.time_step_limits(cfg, fastest if fastest > 0 else float("inf")),
+        kernel=n.kernel,
+        particle_shifting=n.particle_shifting if has_water else "none",
+        interface_stress=n.interface_stress, stress_diffusion_region=n.stress_diffusion_region,
+        walls=WallModel(
+            water_wall=n.water_wall, ghost_sampling=n.ghost_sampling, normal=n.wall_normal,
+            tension=n.wall_tension, viscosity=n.wall_viscosity(), gradient=n.wall_gradient,
+            density_diffusion=n.wall_density_diffusion and n.density_diffusion != "none",
+            continuity=n.wall_continuity) if has_walls else None)
     coupling = _coupling_terms(cfg, plan)
     passes = _water_passes(cfg, plan, coupling) if has_water else []
     if plan.lifted_walls:
@@ -93,14 +121,14 @@ def _coupling_terms(cfg: SceneConfig, plan: Plan) -> str:
     if plan.rigid_skeleton:
         return ("the rigid porous soil around it: the seepage force only (E28–E29), the "
                 "water flowing through")
-    carried = ("the water's pressure continued to the soil" if cfg.numerics.interface_stress
+    carried = ("the water's pressure continued to the soil" if plan.interface_stress
                == "water_pressure" else "both phases' stresses")
     return (f"the soil around it: the shared momentum carrying {carried} (E2), "
             "continuity, artificial viscosity, the seepage force (E28–E29)")
 
 
 def _water_passes(cfg: SceneConfig, plan: Plan, coupling: str) -> list[Pass]:
-    n, viscosity = cfg.numerics, plan.laminar_viscosity
+    viscosity = plan.laminar_viscosity
     dynamic = plan.has_inflow or plan.has_outflow
     passes = [Pass("water_sort", "cell-linked list: counting sort of the water by cell"
                    + (", removed particles last and their slots freed" if dynamic else ""))]
@@ -108,33 +136,33 @@ def _water_passes(cfg: SceneConfig, plan: Plan, coupling: str) -> list[Pass]:
         passes.append(Pass("walls_from_water",
                            "ghost pressure and density by Shepard interpolation (E30–E31) "
                            "with the Adami et al. 2012 hydrostatic term"
-                           + (" at each dummy particle" if n.water_wall == "adami2012"
+                           + (" at each dummy particle" if plan.walls.water_wall == "adami2012"
                               else ", velocity mirrored")))
     if viscosity == "newtonian_stress":
         passes.append(Pass("water_shear_stress",
                            "velocity gradient (E21) and τ = 2μė (E10–E11)"))
     terms = ["continuity (E2)", "pressure (E2, E7–E8)", "artificial viscosity (E3–E6)"]
-    if n.density_diffusion != "none":
-        terms.append(f"δ-SPH {n.density_diffusion} (E12–E13)")
+    if plan.density_diffusion != "none":
+        terms.append(f"δ-SPH {plan.density_diffusion} (E12–E13)")
     if viscosity == "newtonian_stress":
         terms.append("shear stress τ (E10–E11)")
     elif viscosity == "morris1997":
         terms.append("laminar viscosity, Morris 1997")
     if plan.has_walls:
-        terms.append("ghost walls (" + ", ".join(_water_wall_terms(n)) + ")")
-    if n.particle_shifting == "sun2017":
+        terms.append("ghost walls (" + ", ".join(_water_wall_terms(plan.walls)) + ")")
+    if plan.particle_shifting == "sun2017":
         terms.append("shifting direction, Sun et al. 2017")
     if plan.coupled:
         terms.append(coupling)
     passes.append(Pass("water_rates", "one fused neighbour loop: " + ", ".join(terms)))
-    if plan.has_walls and n.wall_continuity == "renormalised":
+    if plan.has_walls and plan.walls.continuity == "renormalised":
         passes.append(Pass("renormalise_wall_continuity",
                            "water with ghosts in its kernel: continuity (E2) with the "
                            "divergence renormalised, tr(G B⁻¹) (Marrone et al. 2010's B)"))
     leapfrog = "leap-frog (E32), dt from the CFL, force and viscous limits (E33"
     leapfrog += (", over both phases with the faster sound speed), "
                  if plan.coupled and not plan.rigid_skeleton else "), ")
-    if n.particle_shifting == "sun2017":
+    if plan.particle_shifting == "sun2017":
         leapfrog += "particle shifting (δ+-SPH, Sun et al. 2017), "
     if plan.has_outflow:
         leapfrog += "water that left the domain or the open tank removed, "
@@ -146,21 +174,21 @@ def _water_passes(cfg: SceneConfig, plan: Plan, coupling: str) -> list[Pass]:
     return passes
 
 
-def _water_wall_terms(n) -> list[str]:
+def _water_wall_terms(walls: WallModel) -> list[str]:
     """The water's wall model, in words (numerics.water_wall and its options)."""
-    if n.water_wall == "adami2012":
+    if walls.water_wall == "adami2012":
         wall = ["dummy particles, Adami et al. 2012", "free slip"]
     else:
         wall = ["mirror ghosts", "free slip"]
-        if n.wall_normal == "geometric" or n.ghost_sampling == "mirror_point":
+        if walls.normal == "geometric" or walls.ghost_sampling == "mirror_point":
             wall.append("geometric normal")
-    if n.wall_viscosity():
+    if walls.viscosity:
         wall.append("normal artificial viscosity")
     wall.append("holds water in tension off its face"
-                if n.wall_tension == "hold_off_face" else "pushes only")
-    if n.wall_gradient == "capped":
+                if walls.tension == "hold_off_face" else "pushes only")
+    if walls.gradient == "capped":
         wall.append("capped kernel gradient")
-    if n.wall_density_diffusion and n.density_diffusion != "none":
+    if walls.density_diffusion:
         wall.append("δ-SPH term with ghosts")
     return wall
 
@@ -178,8 +206,8 @@ def _soil_passes(cfg: SceneConfig, plan: Plan, coupling: str) -> list[Pass]:
              "Drucker–Prager stress rate with the Jaumann terms (E14–E20)"]
     if plan.stress_diffusion != "none":
         terms.append(f"stress diffusion, {plan.stress_diffusion} (E24–E27), "
-                     + ("where the kernel is whole" if n.stress_diffusion_region == "interior"
-                        else "everywhere"))
+                     + ("where the kernel is whole" if plan.stress_diffusion_region
+                        == "interior" else "everywhere"))
     if n.soil_density_diffusion > 0:
         terms.append("density diffusion among the soil (E12, Molteni & Colagrossi 2009)")
     if plan.has_walls:

@@ -58,7 +58,7 @@ class Simulation:
         self.scene, self.plan, self.real = scene, plan, real
         self.h, self.dx = scene.h, cfg.numerics.dx
         self.grid = Grid(*scene.grid_bounds(), SUPPORT * scene.h, CELLS_PER_SUPPORT)
-        self.nbr = Neighbourhood(self.grid, cfg.numerics.kernel, scene.h)
+        self.nbr = Neighbourhood(self.grid, plan.kernel, scene.h)
         self.lifted_walls = plan.lifted_walls        # a gate rises: its ghosts move
         self.has_water, self.has_soil, self.has_walls = (plan.has_water, plan.has_soil,
                                                          plan.has_walls)
@@ -82,7 +82,7 @@ class Simulation:
         self.soil = SoilPhase(scene, plan, *parts) if plan.has_soil else None
         if plan.coupled:
             interface = InterfaceSums(self.water, self.soil, self.nbr, real,
-                                      cfg.numerics.interface_stress == "water_pressure",
+                                      plan.interface_stress == "water_pressure",
                                       plan.rigid_skeleton)
             self.water.soil, self.soil.water = self.soil, self.water
             self.water.interface = self.soil.interface = interface

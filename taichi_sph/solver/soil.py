@@ -53,7 +53,7 @@ class SoilPhase:
         self.diffusion = self.stress_term is not None
         # numerics.stress_diffusion_region = "interior": the term only where the kernel is
         # whole (no ghost within 2h, Shepard sum at least FULL_SUPPORT)
-        self.interior_only = cfg.numerics.stress_diffusion_region == "interior"
+        self.interior_only = plan.stress_diffusion_region == "interior"
         # numerics.soil_wall_repulsion: D / c_s0² of the walls' push on soil (0: none)
         self.repulsion = cfg.numerics.soil_wall_repulsion if plan.has_walls else 0.0
         self.repulsion_r0 = cfg.numerics.dx

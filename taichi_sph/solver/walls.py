@@ -18,23 +18,23 @@ class GhostWalls:
     ``wall_normal``, ``wall_tension``) and whether a box rises."""
 
     def __init__(self, scene, plan, grid, real, deterministic: bool):
-        n = scene.cfg.numerics
+        model = plan.walls                   # the plan's WallModel
         self.real = real
         # numerics.water_wall: "adami2012" (dummy particles, the default) or "mirror_ghosts"
         # (whose options are the ghost_sampling and wall_* keys); the water reads these
-        self.dummy = n.water_wall == "adami2012"
-        self.mirrors = n.ghost_sampling == "mirror_point"     # mirror points, any phase's
+        self.dummy = model.water_wall == "adami2012"
+        self.mirrors = model.ghost_sampling == "mirror_point"     # mirror points, any phase's
         self.mirror_sampling = self.mirrors and not self.dummy   # the water's, at them
-        self.geometric_normal = (n.wall_normal == "geometric" and not self.mirror_sampling
+        self.geometric_normal = (model.normal == "geometric" and not self.mirror_sampling
                                  and not self.dummy)
         # wall_tension = "hold_off_face" (the default): the wall holds water in tension off
         # its face (solver/water.py, wall_pair_acceleration)
-        self.hold_tension = n.wall_tension == "hold_off_face"
+        self.hold_tension = model.tension == "hold_off_face"
         self.lifted = plan.lifted_walls
         # the wall's own normal: for the geometric normal, the held tension, a moving gate,
         # the dummies' normal artificial viscosity
         self.normals = (self.geometric_normal or self.hold_tension or self.lifted
-                        or (self.dummy and n.wall_viscosity()))
+                        or (self.dummy and model.viscosity))
         # where the velocity is mirrored about the wall's own normal, a corner ghost takes
         # the reflection through both walls instead (scene.mirror.wall_images)
         self.corners = self.geometric_normal or self.mirror_sampling

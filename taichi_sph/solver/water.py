@@ -29,39 +29,40 @@ class WaterPhase:
     """The water particles of a scene, with the options of ``numerics`` frozen in."""
 
     def __init__(self, scene, plan, nbr, params, clock, checks, walls, real, deterministic):
-        n = scene.cfg.numerics
         self.nbr, self.params, self.clock, self.checks, self.real = nbr, params, clock, checks, real
         self.walls = walls                   # GhostWalls, or None
         self.soil = None                     # the SoilPhase of a coupled scene (Simulation)
         self.interface = None                # its InterfaceSums (solver/coupling.py)
-        self.h, self.dx = scene.h, n.dx
+        self.h, self.dx = scene.h, scene.cfg.numerics.dx
         self.has_walls, self.coupled = plan.has_walls, plan.coupled
         self.rigid_skeleton = plan.rigid_skeleton
         self.has_inflow, self.has_outflow = plan.has_inflow, plan.has_outflow
         self.dynamic = plan.has_inflow or plan.has_outflow   # slots freed and reused
-        # the wall model's choices are the walls' (GhostWalls); this one acts on the water
-        self.wall_viscosity = n.wall_viscosity()
+        # the wall model's choices are the walls' (GhostWalls); these act on the water
+        model = plan.walls                    # the plan's WallModel, None without walls
+        self.wall_viscosity = model is not None and model.viscosity
         # with wall_tension = "hold_off_face", particles at least this far off the face keep
         # their tension in the wall pair (the natural standoff is Δx/2)
-        self.hold_distance = HOLD_OFF_FACE * n.dx
+        self.hold_distance = HOLD_OFF_FACE * self.dx
         # The water–ghost pair's gradient: with "capped", |dW/dr| never falls below its
         # peak as r shrinks (r is floored at where it peaks); 0 keeps the kernel's own.
-        self.wall_gradient_r_min = (GRADIENT_PEAK[n.kernel] * scene.h
-                                    if n.wall_gradient == "capped" else 0.0)
+        self.wall_gradient_r_min = (GRADIENT_PEAK[plan.kernel] * scene.h
+                                    if model is not None and model.gradient == "capped"
+                                    else 0.0)
         # numerics.density_diffusion: its term's module (config/variants.py), None when off
         self.diffusion = variants.term_module(variants.DENSITY_DIFFUSION, plan.density_diffusion)
         self.use_diffusion = self.diffusion is not None
-        self.wall_diffusion = self.use_diffusion and n.wall_density_diffusion
+        self.wall_diffusion = model is not None and model.density_diffusion
         self.viscosity = plan.laminar_viscosity
         # its term's module (config/variants.py), None without viscosity
         self.viscous = variants.term_module(variants.LAMINAR_VISCOSITY, self.viscosity)
         self.has_viscosity = self.viscous is not None
-        self.shifting = n.particle_shifting == "sun2017"
+        self.shifting = plan.particle_shifting == "sun2017"
         # compiled in: as run-time parameters they cost 50% of the step at H/Δx = 80
-        self.shift_a = float(n.shifting_coefficient)
-        self.shift_r = float(n.shifting_anti_clustering)
+        self.shift_a = float(scene.cfg.numerics.shifting_coefficient)
+        self.shift_r = float(scene.cfg.numerics.shifting_anti_clustering)
         # numerics.wall_continuity: water with ghosts in its kernel takes tr(G B⁻¹).
-        self.renormalised_continuity = plan.has_walls and n.wall_continuity == "renormalised"
+        self.renormalised_continuity = model is not None and model.continuity == "renormalised"
         self._add_fields(scene, deterministic)
         vec, mat = ti.types.vector(2, real), ti.types.matrix(2, 2, real)
         # what a pair body reads of particle i, and what it sums
@@ -297,7 +298,6 @@ class WaterPhase:
         """Ghost g's share of i's rates: continuity with the ghost's velocity, the wall's
         force (``wall_pair_acceleration``), the δ-SPH term with ghosts if on, the shift's
         sums with the kernel's own gradient."""
-        prm = self.params[None]
         walls = self.walls.particles
         r = ti.sqrt(r2)
         grad_w = self.wall_grad_w(x_ig, r)

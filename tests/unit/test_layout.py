@@ -157,3 +157,27 @@ def test_modules_and_functions_stay_small_enough_to_read(path):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             length = node.end_lineno - node.lineno + 1
             assert length <= 80, f"{node.name}: {length} lines"
+
+
+# the numerics keys that choose what the step compiles: decoded once, into the Plan
+CHOICES = {"water_wall", "ghost_sampling", "wall_normal", "wall_tension", "wall_viscosity",
+           "wall_artificial_viscosity", "wall_gradient", "wall_density_diffusion",
+           "wall_continuity", "particle_shifting", "interface_stress", "stress_diffusion",
+           "stress_diffusion_region", "density_diffusion", "laminar_viscosity", "kernel"}
+
+
+@pytest.mark.parametrize("path", sorted((PACKAGE / "solver").glob("*.py")),
+                         ids=lambda p: p.name)
+def test_the_solver_takes_the_configs_choices_from_the_plan(path):
+    """No solver module but the plan's builder reads a choice from ``numerics``: each is
+    decoded once (solver/plan.py) and the phases read the Plan (issue 25)."""
+    if path.name == "plan.py":
+        return
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    reads = [node.attr for node in ast.walk(tree)
+             if isinstance(node, ast.Attribute) and node.attr in CHOICES
+             and isinstance(node.value, ast.Attribute) and node.value.attr == "numerics"]
+    assert not reads, f"{path.name} reads numerics.{reads[0]}: take it from the Plan"
+    aliases = [node.lineno for node in ast.walk(tree) if isinstance(node, ast.Assign)
+               and isinstance(node.value, ast.Attribute) and node.value.attr == "numerics"]
+    assert not aliases, f"{path.name}:{aliases[0]} names numerics: read its keys in full"
