@@ -109,13 +109,15 @@ register(Variant(STRESS_DIFFUSION, "feng2021",
                  "difference (E24–E27)", "Feng et al. 2021",
                  "taichi_sph.physics.stress_diffusion.feng2021"))
 
-# The keys below are registered for their names and references; their terms are branches of
-# the solver's passes (solver/water.py, walls.py), not modules of their own yet.
 PARTICLE_SHIFTING = "numerics.particle_shifting"
 register(Variant(PARTICLE_SHIFTING, "none", "no shifting (the paper's δ-SPH)", ""))
 register(Variant(PARTICLE_SHIFTING, "sun2017",
                  "the δ+-SPH particle shifting, down the concentration gradient",
-                 "Sun et al. 2017, Comput. Phys. Commun. 211, 1–23"))
+                 "Sun et al. 2017, Comput. Phys. Commun. 211, 1–23",
+                 "taichi_sph.physics.particle_shifting.sun2017"))
+
+# The keys below are registered for their names and references; their terms are branches of
+# the solver's passes (solver/water.py, walls.py), not modules of their own yet.
 
 WATER_WALL = "numerics.water_wall"
 register(Variant(WATER_WALL, "mirror_ghosts",

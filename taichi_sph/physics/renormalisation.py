@@ -4,7 +4,7 @@
 
 is the identity where particle i's kernel is full and evenly filled. Its smallest eigenvalue
 λ_i tells how far from that the neighbourhood is: about 0.5 on a flat free surface, 0.93 one
-layer below it, under 0.4 in spray. Particle shifting (physics/shifting.py) reads the free
+layer below it, under 0.4 in spray. Particle shifting (physics/particle_shifting/sun2017.py) reads the free
 surface from it; the renormalised continuity (physics/fluid.py) divides the velocity
 gradient by it, so that the divergence of any linear velocity field comes out exact on any
 arrangement of particles (Bonet & Lok 1999's correction, applied to the gradient of v).

@@ -18,7 +18,7 @@ import taichi as ti
 from ..config import variants
 from ..core.kernels import GRADIENT_PEAK
 from ..core.particles import ParticleSet
-from ..physics import boundary, fluid, renormalisation, shifting
+from ..physics import boundary, fluid, renormalisation
 from ..scene.build import BUFFER
 
 HOLD_OFF_FACE = 0.4    # Δx: how far off a wall's face its tension may hold a particle
@@ -57,7 +57,10 @@ class WaterPhase:
         # its term's module (config/variants.py), None without viscosity
         self.viscous = variants.term_module(variants.LAMINAR_VISCOSITY, self.viscosity)
         self.has_viscosity = self.viscous is not None
-        self.shifting = plan.particle_shifting == "sun2017"
+        # numerics.particle_shifting: its term's module (config/variants.py), None when off
+        self.shifter = variants.term_module(variants.PARTICLE_SHIFTING, plan.particle_shifting)
+        self.shifting = self.shifter is not None
+        self.max_shift = self.shifter.MAX_SHIFT * self.dx if self.shifting else 0.0   # a step's
         # compiled in: as run-time parameters they cost 50% of the step at H/Δx = 80
         self.shift_a = float(scene.cfg.numerics.shifting_coefficient)
         self.shift_r = float(scene.cfg.numerics.shifting_anti_clustering)
@@ -228,7 +231,7 @@ class WaterPhase:
         viscosity (E10–E11 or Morris 1997) (``_water_pair``), and the ghost walls, free
         slip: pressure and continuity with the ghost's velocity from ``ghosts_from_water``
         (``_ghost_pair``). With ``particle_shifting = "sun2017"`` the same loop sums the
-        shift's direction over water and ghosts (physics/shifting.py), which the leap-frog
+        shift's direction over water and ghosts (physics/particle_shifting/), which the leap-frog
         applies. With ``wall_continuity = "renormalised"`` it marks the water with ghosts in
         its kernel and keeps that water's continuity sum apart, for
         ``renormalise_wall_continuity``. In a coupled scene, the soil around
@@ -260,8 +263,7 @@ class WaterPhase:
             wp.dv[i] = acc
             wp.drho[i] = drho
             if ti.static(self.shifting):
-                wp.shift[i] = shifting.shift_direction(sums.grad_c, sums.b, sums.gradient_sum,
-                                                       self.h)
+                wp.shift[i] = self.shifter.direction(sums, self.h)
             ti.atomic_max(self.clock.max_speed2[None], me.v.norm_sqr())  # the next dt (E33)
             ti.atomic_max(self.clock.max_accel2[None], acc.norm_sqr())
 
@@ -288,10 +290,8 @@ class WaterPhase:
             sums.acc += self.viscous.pair(me, wp, j, rho_j, mass_j, v_ij, x_ij, r2, self.h,
                                           grad_w, prm)
         if ti.static(self.shifting):
-            sums.grad_c += shifting.concentration_gradient_term(
-                self.nbr.kernel(r), self.nbr.kernel(self.dx), volume_j, grad_w, self.shift_r)
-            sums.gradient_sum += volume_j * grad_w
-            sums.b += renormalisation.renormalisation_term(volume_j, x_ij, grad_w)
+            self.shifter.pair(sums, self.nbr.kernel(r), self.nbr.kernel(self.dx), volume_j,
+                              x_ij, grad_w, self.shift_r)
 
     @ti.func
     def _ghost_pair(self, me: ti.template(), g, x_ig, r2, sums: ti.template()):
@@ -311,12 +311,8 @@ class WaterPhase:
         if ti.static(self.renormalised_continuity):
             sums.ghost = 1
         if ti.static(self.shifting):      # the kernel's own gradient
-            grad_w_ig = self.nbr.grad_w(x_ig, r)
-            volume_g = mass_g / rho_g
-            sums.grad_c += shifting.concentration_gradient_term(
-                self.nbr.kernel(r), self.nbr.kernel(self.dx), volume_g, grad_w_ig, self.shift_r)
-            sums.gradient_sum += volume_g * grad_w_ig
-            sums.b += renormalisation.renormalisation_term(volume_g, x_ig, grad_w_ig)
+            self.shifter.pair(sums, self.nbr.kernel(r), self.nbr.kernel(self.dx), mass_g / rho_g,
+                              x_ig, self.nbr.grad_w(x_ig, r), self.shift_r)
 
     @ti.func
     def _density_diffusion(self, rho_i, rho_j, x_ij, r2, volume_j, grad_w):
@@ -425,7 +421,7 @@ class WaterPhase:
         dt_n = min(C h / (c_f0 + max|v|) (E33), C_f sqrt(h / max|a|), the viscous limit),
         the faster of both phases' sound speeds in a coupled scene. With particle shifting
         on, x^{n+1} also takes δr = A h U_max dt_n Σ[...] (Sun et al. 2017;
-        physics/shifting.py), at most MAX_SHIFT Δx. Then the stability checks."""
+        physics/particle_shifting/), at most MAX_SHIFT Δx. Then the stability checks."""
         prm = self.params[None]
         c_fastest = prm.c0
         if ti.static(self.coupled and not self.rigid_skeleton):
@@ -434,7 +430,7 @@ class WaterPhase:
         dt = ti.min(self.clock.acoustic_and_force_step(c_fastest), prm.dt_viscous)
         kick = self.clock.begin(dt, go)
         shift_scale = self.shift_a * ti.sqrt(self.clock.max_speed2[None]) * dt
-        max_shift = shifting.MAX_SHIFT * self.dx
+        max_shift = self.max_shift
         wp = self.particles
         for i in range(wp.count() * go):
             buffered = False
@@ -446,7 +442,7 @@ class WaterPhase:
                 rho_half = wp.rho_half[i] + kick * drho
                 x = wp.x[i] + dt * v_half
                 if ti.static(self.shifting):
-                    x += shifting.limited_shift(wp.shift[i], shift_scale, max_shift)
+                    x += self.shifter.displacement(wp.shift[i], shift_scale, max_shift)
                 v = v_half + 0.5 * dt * a
                 wp.x[i] = x
                 wp.v_half[i] = v_half

@@ -1,4 +1,4 @@
-"""Particle shifting (physics/shifting.py, Sun et al. 2017) on one particle and a patch of
+"""Particle shifting (physics/particle_shifting/sun2017.py, Sun et al. 2017) on one particle and a patch of
 lattice around it: inside the water it moves back towards an even spread, at a free surface
 only along the surface, and spray does not move."""
 import numpy as np
@@ -13,7 +13,8 @@ def _direction(ti, neighbours, at=(0.0, 0.0)):
     of a particle at ``at`` among ``neighbours`` of volume Δx², with the cubic spline at
     h = 1.2 Δx."""
     from taichi_sph.core.kernels import KERNELS
-    from taichi_sph.physics import renormalisation, shifting
+    from taichi_sph.physics import renormalisation
+    from taichi_sph.physics.particle_shifting import sun2017 as shifting
     w, dw = KERNELS["cubic_spline"]
     pts = ti.Vector.field(2, ti.f64, shape=len(neighbours))
     pts.from_numpy(np.asarray(neighbours, dtype=np.float64))
@@ -50,7 +51,7 @@ def _lattice(rows=range(-4, 5), cols=range(-4, 5)):
 
 
 def test_inside_an_even_lattice_nothing_moves(taichi_cpu_f64):
-    from taichi_sph.physics import shifting
+    from taichi_sph.physics.particle_shifting import sun2017 as shifting
     direction, lam, _ = _direction(taichi_cpu_f64, _lattice())
     assert lam >= shifting.LAMBDA_INTERIOR
     assert np.linalg.norm(direction) < 1e-12
@@ -70,7 +71,7 @@ def test_at_a_free_surface_a_particle_moves_along_it_not_out_of_the_water(taichi
     unprojected sum would lift it out of the water; what is left of that is the tilt of
     the estimated normal (-B⁻¹ Σ ∇W V leans with the displacement), a sixth of the
     sideways push."""
-    from taichi_sph.physics import shifting
+    from taichi_sph.physics.particle_shifting import sun2017 as shifting
     half = _lattice(rows=range(-5, 1))
     direction, lam, unprojected = _direction(taichi_cpu_f64, half, at=(0.2, 0.0))
     assert lam < shifting.LAMBDA_INTERIOR
@@ -81,7 +82,7 @@ def test_at_a_free_surface_a_particle_moves_along_it_not_out_of_the_water(taichi
 
 
 def test_spray_does_not_move(taichi_cpu_f64):
-    from taichi_sph.physics import shifting
+    from taichi_sph.physics.particle_shifting import sun2017 as shifting
     direction, lam, _ = _direction(taichi_cpu_f64, [(0.9, 0.0), (0.0, 1.1)])
     assert lam < shifting.LAMBDA_SPLASH
     assert np.all(direction == 0.0)

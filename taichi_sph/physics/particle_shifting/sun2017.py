@@ -27,7 +27,7 @@ record as it was.)
 
 import taichi as ti
 
-from .renormalisation import smallest_eigenvalue
+from ..renormalisation import renormalisation_term, smallest_eigenvalue
 
 ANTI_CLUSTERING_N = 4        # n of Sun et al. 2017 (A and R come from the config)
 LAMBDA_INTERIOR = 0.95       # smallest eigenvalue of B_i at or above which it is inside
@@ -40,6 +40,22 @@ def concentration_gradient_term(w_ij, w_dx, volume_j, grad_w, anti_clustering):
     """One pair of Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij V_j, R = ``anti_clustering``."""
     q = w_ij / w_dx
     return volume_j * (1.0 + anti_clustering * q ** ANTI_CLUSTERING_N) * grad_w
+
+
+@ti.func
+def pair(sums: ti.template(), w_ij, w_dx, volume_j, x_ij, grad_w, anti_clustering):
+    """Neighbour j's share of the shift's sums (``sums``: the water's rates): the
+    concentration gradient ``grad_c``, Σ_j ∇_i W_ij V_j (``gradient_sum``) and Marrone's
+    B_i (``b``), with W_ij = ``w_ij`` and W(Δx) = ``w_dx``."""
+    sums.grad_c += concentration_gradient_term(w_ij, w_dx, volume_j, grad_w, anti_clustering)
+    sums.gradient_sum += volume_j * grad_w
+    sums.b += renormalisation_term(volume_j, x_ij, grad_w)
+
+
+@ti.func
+def direction(sums: ti.template(), h):
+    """The shift's direction from the rates' sums (``shift_direction``)."""
+    return shift_direction(sums.grad_c, sums.b, sums.gradient_sum, h)
 
 
 @ti.func
@@ -61,9 +77,9 @@ def shift_direction(grad_c, b, kernel_gradient_sum, h):
 
 
 @ti.func
-def limited_shift(direction, scale, max_shift):
-    """δr_i = scale · direction, its length capped at max_shift."""
-    ds = scale * direction
+def displacement(shift, scale, max_shift):
+    """δr_i = scale · ``shift`` (the direction), its length capped at max_shift."""
+    ds = scale * shift
     size = ds.norm()
     if size > max_shift:
         ds *= max_shift / size
