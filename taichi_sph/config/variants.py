@@ -116,8 +116,8 @@ register(Variant(PARTICLE_SHIFTING, "sun2017",
                  "Sun et al. 2017, Comput. Phys. Commun. 211, 1–23",
                  "taichi_sph.physics.particle_shifting.sun2017"))
 
-# The keys below are registered for their names and references; their terms are branches of
-# the solver's passes (solver/water.py, walls.py), not modules of their own yet.
+# The keys below choose how the walls are built and sampled (solver/walls.py, scene/), not a
+# term of a pair: registered for their names, what they do and their references.
 
 WATER_WALL = "numerics.water_wall"
 register(Variant(WATER_WALL, "mirror_ghosts",
@@ -134,7 +134,8 @@ register(Variant(GHOST_SAMPLING, "mirror_point", "around the ghost's image acros
                  "Marrone et al. 2011"))
 
 WALL_TENSION = "numerics.wall_tension"
-register(Variant(WALL_TENSION, "push_only", "a wall pushes and never pulls", ""))
+register(Variant(WALL_TENSION, "push_only", "a wall pushes and never pulls", "",
+                 "taichi_sph.physics.wall_tension.push_only"))
 register(Variant(WALL_TENSION, "hold_off_face",
                  "a wall holds water in tension off its face, as the atmosphere holds real "
-                 "water to a wall", ""))
+                 "water to a wall", "", "taichi_sph.physics.wall_tension.hold_off_face"))

@@ -8,6 +8,8 @@ and the soil their stress (solver/soil.py), each adding the fields it needs befo
 import numpy as np
 import taichi as ti
 
+from ..config import variants
+
 from ..core.particles import ParticleSet
 
 
@@ -27,9 +29,10 @@ class GhostWalls:
         self.mirror_sampling = self.mirrors and not self.dummy   # the water's, at them
         self.geometric_normal = (model.normal == "geometric" and not self.mirror_sampling
                                  and not self.dummy)
-        # wall_tension = "hold_off_face" (the default): the wall holds water in tension off
-        # its face (solver/water.py, wall_pair_acceleration)
-        self.hold_tension = model.tension == "hold_off_face"
+        # numerics.wall_tension: its module (config/variants.py, physics/wall_tension/); with
+        # "hold_off_face" (the default) the wall holds water in tension off its face
+        self.tension = variants.term_module(variants.WALL_TENSION, model.tension)
+        self.hold_tension = self.tension.HOLDS
         self.lifted = plan.lifted_walls
         # the wall's own normal: for the geometric normal, the held tension, a moving gate,
         # the dummies' normal artificial viscosity

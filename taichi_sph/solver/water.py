@@ -344,15 +344,7 @@ class WaterPhase:
         walls = self.walls.particles
         rho_g, mass_g = walls.rho[g], walls.mass[g]
         p_pair_i, p_pair_g = p_i, walls.p[g]
-        held = False
-        if ti.static(self.walls.hold_tension):
-            # Held: off the face and leaving this ghost (v_ig·x_ig > 0), so the pull only
-            # slows that pair's separation and never draws a particle in. A wall that only
-            # pushes lets its continuity term stretch water it does not hold; holding
-            # tension any closer, or for approaching particles too, draws water through
-            # the floor after the impact (benchmarks/WALL_STUDY.md).
-            off_face = x_ig.dot(walls.normal[g]) - walls.depth[g]
-            held = off_face >= self.hold_distance and v_ig.dot(x_ig) > 0.0
+        held = self.walls.tension.held(walls, g, x_ig, v_ig, self.hold_distance)
         if not held:
             p_pair_g = ti.max(p_pair_g, 0.0)
             if ti.static(not self.walls.dummy):
