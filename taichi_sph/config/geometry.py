@@ -73,6 +73,25 @@ def wall_boxes(cfg: SceneConfig) -> list[tuple[str, tuple, tuple]]:
     return tank_wall_boxes(cfg) + [(f"walls.{w.name}", w.min, w.max) for w in cfg.walls]
 
 
+def wall_lifts(cfg: SceneConfig) -> list[tuple[float, float]]:
+    """(speed, height) of each solid box's lift, in ``wall_boxes`` order: (0, 0) for the
+    tank and fixed walls; a gate (``walls[].lift_speed`` > 0) rises ``lift_height``, or
+    until its bottom reaches the domain's top."""
+    fixed = [(0.0, 0.0)] * (len(wall_boxes(cfg)) - len(cfg.walls))
+    return fixed + [(w.lift_speed, (w.lift_height or cfg.domain.max[1] - w.min[1])
+                     if w.lift_speed > 0 else 0.0) for w in cfg.walls]
+
+
+def grid_bounds(cfg: SceneConfig) -> tuple[list[float], list[float]]:
+    """The corners of the region the neighbour grid covers: the domain, and the ghost
+    boxes, which may reach past it (a gate's up to where its lift ends)."""
+    lo, hi = list(cfg.domain.min), list(cfg.domain.max)
+    for (_, b_lo, b_hi), (_, rise) in zip(wall_boxes(cfg), wall_lifts(cfg)):
+        lo = [min(lo[a], b_lo[a]) for a in range(2)]
+        hi = [max(hi[0], b_hi[0]), max(hi[1], b_hi[1] + rise)]
+    return lo, hi
+
+
 def face_into_wall(cfg: SceneConfig, probe) -> tuple[float, float] | None:
     """The unit normal into the wall behind a probe's face (position to position +
     extent), or None when the face does not lie on a wall's face: a quarter spacing to
@@ -118,7 +137,7 @@ def layers_entered(speed: float, t: float, dx: float) -> float:
 def particle_counts(cfg: SceneConfig) -> dict[str, float]:
     """Slots of each kind the run allocates (water: bodies, inflow buffers and all they
     inject by the end, or run.max_particles; soil; wall ghosts) and the grid's cells (of
-    one support 2h = 2 h_over_dx Δx, over the domain and the ghost boxes)."""
+    one support 2h = 2 h_over_dx Δx, over ``grid_bounds``)."""
     dx = cfg.numerics.dx
     water = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "water")
     soil = sum(lattice_count(b.min, b.max, dx) for b in cfg.bodies if b.phase == "soil")
@@ -129,10 +148,7 @@ def particle_counts(cfg: SceneConfig) -> dict[str, float]:
         water = max(water, float(cfg.run.max_particles))
     walls = sum(lattice_count(lo, hi, dx) for _, lo, hi in wall_boxes(cfg))
     support = 2.0 * cfg.numerics.h_over_dx * dx
-    lo, hi = list(cfg.domain.min), list(cfg.domain.max)
-    for _, b_lo, b_hi in wall_boxes(cfg):
-        lo = [min(lo[a], b_lo[a]) for a in range(2)]
-        hi = [max(hi[a], b_hi[a]) for a in range(2)]
+    lo, hi = grid_bounds(cfg)
     cells = 1.0
     for a in range(2):
         per_axis = (hi[a] - lo[a]) / support

@@ -15,8 +15,9 @@ from functools import cached_property
 import numpy as np
 
 from ..config.errors import ConfigError
+from ..config import geometry
 from ..config.geometry import (face_into_wall, inflow_frame, inflow_layers,  # noqa: F401
-                               layers_entered, wall_boxes)
+                               layers_entered, wall_boxes, wall_lifts)
 from ..config.schema import SceneConfig
 from . import derived
 from .lattice import fill_box, lattice_counts
@@ -133,14 +134,8 @@ class Scene:
                 "walls": int(self.wall_x.shape[0])}
 
     def grid_bounds(self) -> tuple[list[float], list[float]]:
-        """The corners of the region the neighbour grid covers: the domain, and the ghost
-        boxes, which may reach past it (a gate's up to where its lift ends)."""
-        lo, hi = list(self.cfg.domain.min), list(self.cfg.domain.max)
-        for k, (_, b_lo, b_hi) in enumerate(self.solid_boxes):
-            rise = self.wall_lifts[k][1]
-            lo = [min(lo[a], b_lo[a]) for a in range(2)]
-            hi = [max(hi[0], b_hi[0]), max(hi[1], b_hi[1] + rise)]
-        return lo, hi
+        """The corners of the region the neighbour grid covers (config.geometry)."""
+        return geometry.grid_bounds(self.cfg)
 
 
 def _body_lattice(cfg: SceneConfig, index: int) -> tuple[np.ndarray, float]:
@@ -292,15 +287,6 @@ def water_capacity(cfg: SceneConfig, initial: int, inflows: list[Inflow]) -> int
         raise ConfigError("run.max_particles", wanted, f"at least the {initial} water particles "
                           "the scene starts with (bodies and inflow buffers)")
     return wanted
-
-
-def wall_lifts(cfg: SceneConfig) -> list[tuple[float, float]]:
-    """(speed, height) of each solid box's lift, in ``wall_boxes`` order: (0, 0) for the
-    tank and fixed walls; a gate (``walls[].lift_speed`` > 0) rises ``lift_height``, or
-    until its bottom reaches the domain's top."""
-    fixed = [(0.0, 0.0)] * (len(wall_boxes(cfg)) - len(cfg.walls))
-    return fixed + [(w.lift_speed, (w.lift_height or cfg.domain.max[1] - w.min[1])
-                     if w.lift_speed > 0 else 0.0) for w in cfg.walls]
 
 
 def wall_face(probe, cfg: SceneConfig, wall_x: np.ndarray):
