@@ -1,4 +1,4 @@
-"""Whole-scene diagnostics computed on the host (float64): energy, front, speed.
+"""Whole-scene diagnostics computed on the host (float64): the energy of each phase.
 
 numpy only, from the arrays ``Simulation.water_state`` and ``soil_state`` return (or a
 frame's): for a script that reads a run's frames. series.csv holds the same sums, taken on
@@ -39,13 +39,3 @@ def soil_energy(state: dict, gravity, shear_modulus: float, bulk_modulus: float)
                                      + mean ** 2 / (2.0 * bulk_modulus))))
     return {"kinetic": kinetic, "potential": potential, "internal": elastic,
             "total": kinetic + potential + elastic}
-
-
-def front_position(x: np.ndarray, dx: float) -> float:
-    """Leading edge of the water in +x: the largest particle centre plus half a spacing
-    (so a column ending at x = a starts with its front at a)."""
-    return float(np.max(x[:, 0]) + 0.5 * dx) if x.shape[0] else float("nan")
-
-
-def max_speed(v: np.ndarray) -> float:
-    return float(np.sqrt(np.max(np.sum(v ** 2, axis=1)))) if v.shape[0] else 0.0

@@ -54,11 +54,11 @@ class Plan:
     soil: derived.SoilConstants | None
     stress_diffusion: str
     limits: derived.TimeStepLimits
-    kernel: str = "cubic_spline"               # numerics.kernel
-    particle_shifting: str = "none"           # numerics.particle_shifting, water only
-    interface_stress: str = "water_pressure"  # numerics.interface_stress, coupled only
-    stress_diffusion_region: str = "interior"  # numerics.stress_diffusion_region
-    walls: WallModel | None = None            # the walls' options, with walls
+    kernel: str                     # numerics.kernel
+    particle_shifting: str          # numerics.particle_shifting ("none" without water)
+    interface_stress: str           # numerics.interface_stress, read in a coupled scene
+    stress_diffusion_region: str    # numerics.stress_diffusion_region
+    walls: WallModel | None         # the walls' options (None without walls)
     passes: tuple[Pass, ...] = field(default_factory=tuple)
 
     @property

@@ -3,10 +3,11 @@ instead of every particle's state.
 
 Each phase's kinetic and potential energy (zero at y = 0), its internal energy (the water's
 compressional energy under E8, physics.fluid; the soil's elastic strain energy
-J2/(2G) + (I1/3)²/(2K) per volume), its live count, its largest x (the front) and its fastest particle (the runaway check's, driver/runaway.py). The same
-sums as ``diagnostics.water_energy`` and ``soil_energy`` on the host, in f64: over fixed
-chunks of particles in parallel, then over the chunks in order, so that every run and every
-backend adds in the same order, with no atomics.
+J2/(2G) + (I1/3)²/(2K) per volume), its live count, its largest x (the front) and its
+fastest particle (the runaway check's, driver/runaway.py). The same sums as
+``diagnostics.water_energy`` and ``soil_energy`` on the host, in f64: over fixed chunks of
+particles in parallel, then over the chunks in order, so that every run and every backend
+adds in the same order, with no atomics.
 """
 import math
 

@@ -60,7 +60,8 @@ class WaterPhase:
         # numerics.particle_shifting: its term's module (config/variants.py), None when off
         self.shifter = variants.term_module(variants.PARTICLE_SHIFTING, plan.particle_shifting)
         self.shifting = self.shifter is not None
-        self.max_shift = self.shifter.MAX_SHIFT * self.dx if self.shifting else 0.0   # a step's
+        # the largest shift in one step, m
+        self.max_shift = self.shifter.MAX_SHIFT * self.dx if self.shifting else 0.0
         # compiled in: as run-time parameters they cost 50% of the step at H/Δx = 80
         self.shift_a = float(scene.cfg.numerics.shifting_coefficient)
         self.shift_r = float(scene.cfg.numerics.shifting_anti_clustering)

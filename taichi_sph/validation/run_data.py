@@ -106,8 +106,8 @@ def front_history(cfg: SceneConfig, run_dir: Path):
 
 def front_over_height(cfg: SceneConfig, run_dir: Path, origin_x: float = 0.0):
     """The water's front as other simulations record theirs: T = t sqrt(g/H) and
-    X = (x - origin_x)/H, x the largest particle centre (diagnostics.front_position less
-    half a spacing), T strictly increasing."""
+    X = (x - origin_x)/H, x the largest particle centre (series.csv's front_x_m less half a
+    spacing, driver.record.series_values), T strictly increasing."""
     series = read_csv(run_dir / "series.csv")
     T = series["time_s"] * per_second_in_T(cfg)
     X = (series["front_x_m"] - 0.5 * cfg.numerics.dx - origin_x) / cfg.validation.reference_height
