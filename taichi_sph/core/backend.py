@@ -51,6 +51,15 @@ def launched_kernels() -> dict[str, int]:
     return {name: tasks.count(min(tasks)) for name, tasks in counts.items()}
 
 
+def close_field_tree() -> None:
+    """Put the fields allocated so far in a tree of their own (as Taichi does at the next
+    launch). Taichi 1.7.4's Vulkan backend (lavapipe here) miscompiled the step, which
+    reported a failure of code 0, when the solver's fields shared a tree with the probes'
+    and the series' (tests/physics/test_backends.py)."""
+    from taichi.lang import impl
+    impl.get_runtime().materialize()
+
+
 class Launcher:
     """A data-oriented object's kernel, launched at every step with the fewest Python calls.
 

@@ -4,6 +4,7 @@ import numpy as np
 import taichi as ti
 
 from .grid import CellList, Grid
+from .transfer import FieldTransfer
 
 
 @ti.data_oriented
@@ -32,6 +33,7 @@ class ParticleSet:
         self.dynamic = count is not None
         self.cells = CellList(grid, self.capacity, deterministic, with_dead=self.dynamic)
         self._state: list[tuple] = []
+        self.transfer = FieldTransfer()      # uploads and reads: one kernel each
         self.id = self.add("id", ti.i32, state=True)
         if self.dynamic:
             self.kind = self.add("kind", ti.i32, state=True)
@@ -55,16 +57,22 @@ class ParticleSet:
         return f
 
     def upload(self, **arrays: np.ndarray) -> None:
-        """Copy initial numpy arrays into the fields named by the keywords."""
+        """Copy initial numpy arrays into the fields named by the keywords (the slots past
+        them zeroed), in one launch."""
+        self.transfer.write(self.initial_values(**arrays))
+
+    def initial_values(self, **arrays: np.ndarray) -> list[tuple]:
+        """What ``upload`` writes, as (field, array) pairs for a ``FieldTransfer``: the
+        arrays padded to the capacity, the ids, a dynamic set's counts."""
+        pairs = []
         for name, values in arrays.items():
-            f = getattr(self, name)
             buf = np.zeros((self.capacity,) + values.shape[1:], dtype=values.dtype)
             buf[: values.shape[0]] = values
-            f.from_numpy(buf.astype(_numpy_dtype(f)))
-        self.id.from_numpy(np.arange(self.capacity, dtype=np.int32))
+            pairs.append((getattr(self, name), buf))
+        pairs.append((self.id, np.arange(self.capacity, dtype=np.int32)))
         if self.dynamic:
-            self.total[None] = self._n
-            self.next_id[None] = self._n
+            pairs += [(self.total, np.array(self._n)), (self.next_id, np.array(self._n))]
+        return pairs
 
     @property
     def n(self) -> int:
@@ -121,21 +129,19 @@ class ParticleSet:
         """Fields as numpy arrays in the scene's initial particle order (by ``id``; a
         dynamic set's live particles by increasing id, ``id`` among the names to tell
         which is which)."""
-        ids = self.id.to_numpy()[: self.n]
-        out = {}
+        fields = [self.id] + [getattr(self, name) for name in names]
+        if self.dynamic:                  # the live count read with them
+            total, *arrays = self.transfer.read(self.total, *fields)
+            n = int(total)
+        else:
+            arrays, n = self.transfer.read(*fields), self._n
+        ids, *values = (a[:n] for a in arrays)
         if self.dynamic:
             order = np.argsort(ids, kind="stable")
-            for name in names:
-                out[name] = getattr(self, name).to_numpy()[: self.n][order]
-            return out
-        for name in names:
-            values = getattr(self, name).to_numpy()[: self.n]
-            ordered = np.empty_like(values)
-            ordered[ids] = values
+            return {name: v[order] for name, v in zip(names, values)}
+        out = {}
+        for name, v in zip(names, values):
+            ordered = np.empty_like(v)
+            ordered[ids] = v
             out[name] = ordered
         return out
-
-
-def _numpy_dtype(f) -> type:
-    dt = f.dtype
-    return {ti.f32: np.float32, ti.f64: np.float64, ti.i32: np.int32, ti.i64: np.int64}[dt]

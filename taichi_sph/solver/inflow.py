@@ -5,6 +5,7 @@ water's set (``kind`` = BUFFER + inflow). The leap-frog leaves them alone; ``adv
 them over the step's dt, and each one that crosses its exit becomes water and is replaced one
 buffer length back.
 """
+import numpy as np
 import taichi as ti
 
 from ..scene.build import BUFFER, FLUID
@@ -28,8 +29,9 @@ class Inflows:
             self.velocity[i] = (f.speed * f.direction[0], f.speed * f.direction[1])
             self.back[i] = (-f.length * f.direction[0], -f.length * f.direction[1])
 
-    def reset(self) -> None:
-        self.injected[None] = 0
+    def initial_values(self) -> list[tuple]:
+        """None injected yet: (field, value) pairs for a ``FieldTransfer``."""
+        return [(self.injected, np.array(0))]
 
     @ti.func
     def advance(self, go):

@@ -38,11 +38,7 @@ class Probes:
         n = len(self.owner)
         np_real = np.float64 if real == ti.f64 else np.float32
         self.x = ti.Vector.field(2, real, shape=n)
-        self.x.from_numpy(np.array([x for q in points for x in q], dtype=np_real))
         self.mode = ti.field(ti.i32, shape=n)
-        self.mode.from_numpy(np.repeat(
-            np.array([PROBE_MODES[p.quantity if p.quantity != "pressure" else p.interpolation]
-                      for p in cfg.probes], dtype=np.int32), self.counts))
         # A wall_force probe's face (one point each, its centre): the direction along it,
         # the normal into the wall, and where its ghosts' band starts and ends along it
         # (scene.build.wall_face).
@@ -50,8 +46,13 @@ class Probes:
                  else ((0.0, 0.0), (0.0, 0.0), 0.0, 1.0) for p in cfg.probes]
         faces = [f for f, k in zip(faces, self.counts) for _ in range(k)]
         self.face = ti.Vector.field(6, real, shape=n)
-        self.face.from_numpy(np.array([[*t, *m, lo, hi] for t, m, lo, hi in faces],
-                                      dtype=np_real))
+        self._fixed = [                            # written with the initial state
+            (self.x, np.array([x for q in points for x in q], dtype=np_real).reshape(n, 2)),
+            (self.mode, np.repeat(np.array(
+                [PROBE_MODES[p.quantity if p.quantity != "pressure" else p.interpolation]
+                 for p in cfg.probes], dtype=np.int32), self.counts)),
+            (self.face, np.array([[*t, *m, lo, hi] for t, m, lo, hi in faces],
+                                 dtype=np_real))]
         self.values = ti.field(real, shape=(PROBE_BLOCK, n))
         self.times = ti.field(ti.f64, shape=PROBE_BLOCK)
         vec = ti.types.vector(2, real)
@@ -65,8 +66,10 @@ class Probes:
         self.Average = ti.types.struct(weights=real, weighted=real)
         self.Force = ti.types.struct(force=vec)
 
-    def reset(self) -> None:
-        self.rows[None] = 0
+    def initial_values(self) -> list[tuple]:
+        """The points and their modes and faces, and an empty block: (field, value) pairs
+        for a ``FieldTransfer``."""
+        return self._fixed + [(self.rows, np.array(0))]
 
     def read(self, rows: int, last_time: float, failed_at: float | None):
         """The block's first ``rows`` samples: their times (s) and each probe's reading,
@@ -77,7 +80,7 @@ class Probes:
         next read's ``last_time``."""
         times = self.times.to_numpy()[:rows]
         points = self.values.to_numpy()[:rows].astype(np.float64)
-        self.reset()
+        self.rows[None] = 0                        # the block emptied
         newest = float(times[-1]) if rows else last_time
         keep = times != np.concatenate([[last_time], times[:-1]])
         if failed_at is not None:

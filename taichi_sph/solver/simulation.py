@@ -1,7 +1,8 @@
 """The simulation: a scene's phases composed, and the order of their passes in one step.
 
 One step (leap-frog, E32; ρ and v live at half steps, x at whole steps, and the passes see
-ρ and v predicted at the whole step) is one kernel launch whose top-level loops are the
+ρ and v predicted at the whole step) is one kernel launch (three with water on moving
+soil: 1, 2 and 3–4 below, which compile faster apart) whose top-level loops are the
 passes, in this order (Taichi runs a kernel's top-level loops one after the other, each in
 parallel):
 
@@ -17,22 +18,25 @@ Both phases' rates see the same state; in a coupled scene each sums the other ph
 (solver/coupling.py). The host launches steps in batches and reads back one status row per
 batch (solver/timestep.py): a step whose gate is closed (a failure, the next output due)
 does nothing. Only the passes of the plan are in the kernel (``ti.static``), so only they
-compile; the constants a course would tweak are run-time parameters.
+compile; the constants a course would tweak are run-time parameters. The same kernel
+sorts the moving sets and fills the ghosts at reset (its modes): fewer kernels to compile.
 """
 import math
 
 import numpy as np
 import taichi as ti
 
-from ..core.backend import FieldReader, Launcher
+from ..core.backend import FieldReader, Launcher, close_field_tree
 from ..core.grid import Grid
 from ..core.kernels import SUPPORT
 from ..core.neighbours import Neighbourhood
+from ..core.transfer import Constants, FieldTransfer
 from .checks import NO_FAILURE, Checks, InstabilityError, instability
 from .coupling import InterfaceSums
 from .inflow import Inflows
 from .plan import Plan
 from .probes import PROBE_BLOCK, Probes
+from .readout import ReadOut
 from .series import SeriesSums
 from .soil import SoilPhase
 from .timestep import STATUS, Clock
@@ -45,11 +49,25 @@ __all__ = ["Simulation", "InstabilityError"]
 # Cells of side 2h: a 3×3 block covers the support (measured as fast as cells of h).
 CELLS_PER_SUPPORT = 1
 MAX_BATCH = 1024       # steps launched before the status is read, at most
+# what a launch of the step kernel does: a step, or a pass of the initial state (reset)
+STEP, SORT, GHOSTS = 0, 1, 2
+# the step's parts: one kernel holds them all, or (with soil) each its own (``_step``)
+WATER_RATES, SOIL_RATES, ADVANCE = 1, 2, 4
 _COLUMN = {name: k for k, name in enumerate(STATUS)}
 
 
+def _step_parts(plan: Plan) -> list[int]:
+    """The step's kernels, each a set of its parts: all in one, but with water on moving
+    soil each phase's rates and the advance in kernels of their own. Taichi's compile time
+    grows faster than a kernel: the erodible dam break's step compiles in 8 s as three
+    kernels and in 11 s as one, and a launch costs ~0.05 ms."""
+    if plan.has_water and plan.has_soil and not plan.rigid_skeleton:
+        return [WATER_RATES, SOIL_RATES, ADVANCE]
+    return [WATER_RATES | SOIL_RATES | ADVANCE]
+
+
 @ti.data_oriented
-class Simulation:
+class Simulation(ReadOut):
     """Fields and kernels of one scene. ``ti.init`` must have been called."""
 
     def __init__(self, scene: Scene, plan: Plan, *, real=ti.f32, deterministic: bool = True,
@@ -68,6 +86,7 @@ class Simulation:
             "rho0": real, "c0": real, "alpha": real, "beta": real, "delta": real, "mu": real,
             "gravity": ti.types.vector(2, real), "cfl": real, "force_cfl": real,
             "dt_viscous": real}, shape=())
+        self._constants = Constants(self.params)      # set from the host in one launch
 
         self.walls = (GhostWalls(scene, plan, self.grid, real, deterministic)
                       if plan.has_walls else None)
@@ -86,8 +105,7 @@ class Simulation:
                                       plan.rigid_skeleton)
             self.water.soil, self.soil.water = self.soil, self.water
             self.water.interface = self.soil.interface = interface
-        if self.walls is not None:
-            self.walls.upload(scene, with_volume=self.soil is not None)
+        close_field_tree()        # the solver's fields apart from the outputs' (for Vulkan)
         self.probes = (Probes(cfg, scene, self.nbr, self.clock, self.water, self.soil, real)
                        if plan.has_probes else None)
         # probes_every_step: the probes are sampled after every step, in a launch of their
@@ -106,9 +124,12 @@ class Simulation:
         self.set_params(gravity=cfg.numerics.gravity, cfl=cfg.numerics.cfl,
                         force_cfl=cfg.numerics.force_cfl, dt_viscous=plan.limits.viscous)
         self.gate_moved = False                      # since the ghosts were uploaded
+        self._walls_placed = False                   # the ghosts' arrays on the device
+        self._transfer = FieldTransfer()             # every initial array, in one launch
         self.compiled_passes: list[str] = []         # what the step kernel holds, compiled
         # the step and the probes' sampling, launched without Taichi's per-call checks
-        self._launch_step = Launcher(self._step, "fi")
+        self._step_parts = _step_parts(plan)
+        self._launch_steps = [Launcher(self._step, "fii") for _ in self._step_parts]
         self._launch_sample = Launcher(self.probes.sample) if self.probes is not None else None
         self._status = FieldReader(self.clock.status)
         self.reset()
@@ -116,45 +137,60 @@ class Simulation:
     def reset(self) -> None:
         """Put the particles back in the scene's initial state at t = 0 (the parameters set
         with :meth:`set_params` stay as they are)."""
-        self.clock.reset()
         self.time, self.steps, self.particle_steps, self.last_dt = 0.0, 0, 0.0, 0.0
         self.probe_rows, self.last_probe_time, self.failed_at = 0, -math.inf, None
-        if self.lifted_walls and self.gate_moved:     # the gate back where it started
-            self.walls.upload(self.scene, with_volume=self.soil is not None)
-        self.gate_moved = False
+        writes = self.clock.initial_values()
+        # the ghosts' arrays at the start, and a gate back where it started
+        place_walls = self.walls is not None and (not self._walls_placed or self.gate_moved)
+        if place_walls:
+            writes += self.walls.initial_values(self.scene, with_volume=self.soil is not None)
         if self.water is not None:
-            self.water.upload(self.scene)
+            writes += self.water.initial_values(self.scene)
             if self.inflows is not None:
-                self.inflows.reset()
-            if self.walls is not None:           # ghost values at t = 0, for the outputs
-                self._ghosts_now()
+                writes += self.inflows.initial_values()
         if self.soil is not None:
-            self.soil.upload(self.scene.soil)
+            writes += self.soil.initial_values(self.scene.soil)
         if self.probes is not None:
-            self.probes.reset()
+            writes += self.probes.initial_values()
+        self._transfer.write(writes + self._constants.initial_values())
+        # each set in cell order (the fixed ones by kernels of their own: in the step their
+        # sorts' empty loops would cost ~0.1 ms a step), then the ghosts' values at t = 0
+        if place_walls:
+            self.walls.particles.sort()
+        if self.soil is not None and not self.moving_soil:
+            self.soil.particles.sort()
+        self._launch_step(0.0, 0, SORT)
+        if self.water is not None and self.walls is not None:
+            self._launch_step(0.0, 0, GHOSTS)
+        self._walls_placed, self.gate_moved = self.walls is not None, False
 
     def set_params(self, **values) -> None:
         """Set run-time constants (ρ_0, c_f0, α_Π, β_Π, δ, μ, g, C, C_f, viscous dt)."""
+        if not math.isfinite(values.get("dt_viscous", 0.0)):
+            values["dt_viscous"] = 1e30
+        self._constants.set(**values)
         for key, value in values.items():
-            if key == "dt_viscous" and not math.isfinite(value):
-                value = 1e30
-            setattr(self.params[None], key, value)
             if key in ("rho0", "c0"):        # the host's copy, at the fields' precision
                 self._eos[key] = float(np.float32(value)) if self.real == ti.f32 \
                     else float(value)
 
     # ----------------------------------------------------------- the step
     @ti.kernel
-    def _step(self, limit: ti.f64, cap: ti.i32):
-        """One step, every pass a loop at this kernel's top level, in the module's order;
-        none runs where the clock's gate is closed (a failure, time ≥ ``limit``, steps ≥ ``cap``). Each pass is named as it compiles
-        (``compiled_passes``: the plan's names)."""
-        go = self.clock.open(limit, cap)
-        self.clock.clear_maxima(go)
-        if ti.static(self.has_water):
+    def _step(self, limit: ti.f64, cap: ti.i32, mode: ti.i32, parts: ti.template()):
+        """One step (``mode`` STEP), every pass a loop at this kernel's top level, in the
+        module's order; none runs where the clock's gate is closed (a failure, time ≥
+        ``limit``, steps ≥ ``cap``). ``parts``: which of the step's parts (WATER_RATES,
+        SOIL_RATES, ADVANCE) this kernel holds. Each pass is named as it compiles
+        (``compiled_passes``: the plan's names). The other modes run only the initial
+        state's sorts of the moving sets (SORT) or its ghosts (GHOSTS)."""
+        go = self.clock.gate(limit, cap, ti.select(mode == STEP, 1, 0),
+                             ti.static(bool(parts & WATER_RATES)))
+        ghosts = ti.max(go, ti.select(mode == GHOSTS, 1, 0))    # the reset's passes' gates
+        placing = ti.select(mode == SORT, 1, 0)
+        if ti.static(self.has_water and parts & WATER_RATES):
             if ti.static(self.has_walls):
                 ti.static(self._compiles("walls_from_water"))
-                self.water.ghosts_from_water(go)
+                self.water.ghosts_from_water(ghosts)
             if ti.static(self.water.viscosity == "newtonian_stress"):
                 ti.static(self._compiles("water_shear_stress"))
                 self.water.shear_stress(go)
@@ -163,13 +199,20 @@ class Simulation:
             if ti.static(self.water.renormalised_continuity):
                 ti.static(self._compiles("renormalise_wall_continuity"))
                 self.water.renormalise_wall_continuity(go)
-        if ti.static(self.moving_soil):          # both phases' rates from the same state
+        if ti.static(self.moving_soil and parts & SOIL_RATES):   # from the same state
             if ti.static(self.has_walls):
                 ti.static(self._compiles("walls_from_soil"))
                 self.soil.ghosts_from_soil(go)
             ti.static(self._compiles("soil_rates"))
             self.soil.rates(go)
-        if ti.static(self.has_water):    # the one dt, then kick and drift
+        if ti.static(parts & ADVANCE):
+            self._advance(go, placing)
+
+    @ti.func
+    def _advance(self, go, placing):
+        """The step's last part: the one dt, kick and drift (E32–E33), the clock, a gate's
+        rise, each moving set re-sorted by cell (at reset too), the status row."""
+        if ti.static(self.has_water):
             ti.static(self._compiles("water_leapfrog"))
             self.water.leapfrog(go)
             if ti.static(self.has_inflow):
@@ -186,18 +229,19 @@ class Simulation:
         live = 0
         if ti.static(self.has_water):
             ti.static(self._compiles("water_sort"))
-            self.water.particles.sort_by_cell(go)
+            self.water.particles.sort_by_cell(ti.max(go, placing))
             live += self.water.particles.count()
         if ti.static(self.has_soil):
             if ti.static(self.moving_soil):
                 ti.static(self._compiles("soil_sort"))
-                self.soil.particles.sort_by_cell(go)
+                self.soil.particles.sort_by_cell(ti.max(go, placing))
             live += self.soil.particles.count()
         self.clock.close(go, live)
 
-    @ti.kernel
-    def _ghosts_now(self):
-        self.water.ghosts_from_water(1)
+    def _launch_step(self, limit: float, cap: int, mode: int) -> None:
+        """One launch of each of the step's kernels (``_step_parts``)."""
+        for launch, parts in zip(self._launch_steps, self._step_parts):
+            launch(limit, cap, mode, parts)
 
     def _compiles(self, name: str) -> None:
         """Called as the step kernel compiles (ti.static): notes that pass ``name`` is in it."""
@@ -224,7 +268,7 @@ class Simulation:
                 batch = min(batch, PROBE_BLOCK - self.probe_rows)
             launch_step, launch_sample = self._launch_step, self._launch_sample
             for _ in range(batch):
-                launch_step(until, cap)
+                launch_step(until, cap, STEP)
                 if self.probes_every_step:       # a launch of its own (solver/probes.py)
                     launch_sample()
             if self.probes_every_step:
@@ -249,50 +293,3 @@ class Simulation:
     def _phase_sets(self) -> dict:
         return {"water": self.water.particles if self.water is not None else None,
                 "soil": self.soil.particles if self.soil is not None else None}
-
-    # ----------------------------------------------------------- read-out
-    def sample_probes(self) -> bool:
-        """Record the probe readings at the current time on the device; True when the
-        block is full and must be read with ``read_probes`` before the next sample."""
-        self._launch_sample()
-        self.probe_rows += 1
-        return self.probes_full()
-
-    def probes_full(self) -> bool:
-        """True when the probes' device block is full (read it with ``read_probes``)."""
-        return self.probes is not None and self.probe_rows >= PROBE_BLOCK
-
-    def read_probes(self) -> tuple[np.ndarray, np.ndarray]:
-        """The samples recorded since the last read: their times (s) and readings,
-        (rows, probes) in Pa, in config order; a sensor of finite size reads the mean of
-        its points. A sample taken after a step that did not run (its gate closed: the
-        batch went past a stop) repeats the time before it and is left out, as is the
-        sample of a step that failed."""
-        rows, self.probe_rows = self.probe_rows, 0
-        times, readings, self.last_probe_time = self.probes.read(rows, self.last_probe_time,
-                                                                 self.failed_at)
-        return times, readings
-
-    def counters(self) -> dict[str, int]:
-        """With inflows or outflow: the water injected and removed so far, and the soil
-        removed (a scene with soil and an outflow)."""
-        out = {}
-        if self.water is not None and self.water.dynamic:
-            out["injected"] = int(self.inflows.injected[None]) if self.inflows else 0
-            out["removed_water"] = int(self.water.removed[None])
-        if self.soil is not None and self.soil.outflow:
-            out["removed_soil"] = int(self.soil.removed[None])
-        return out
-
-    def water_state(self) -> dict[str, np.ndarray]:
-        """Water fields in the scene's particle order (WaterPhase.state)."""
-        return self.water.state(self._eos["rho0"], self._eos["c0"])
-
-    def soil_state(self) -> dict[str, np.ndarray]:
-        """Soil fields in the scene's particle order, float64 (SoilPhase.state)."""
-        return self.soil.state(self.scene.soil.x)
-
-    def wall_state(self) -> dict[str, np.ndarray]:
-        if self.walls is None:
-            return {"x": np.zeros((0, 2)), "p": np.zeros(0)}
-        return self.walls.state()

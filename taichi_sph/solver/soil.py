@@ -22,6 +22,7 @@ import taichi as ti
 
 from ..config import variants
 from ..core.particles import ParticleSet
+from ..core.transfer import Constants
 from ..physics import boundary, fluid
 from ..physics import soil as model
 from ..scene import derived
@@ -67,6 +68,7 @@ class SoilPhase:
             "p_wave_speed": real, "alpha": real, "beta": real, "zeta": real,
             # the seepage force's (E28), read in coupled scenes only
             "gamma_water": real, "porosity": real, "permeability": real}, shape=())
+        self._constants = Constants(self.params)      # set from the host in one launch
         self.set_params(rho0=k.density, shear_modulus=k.shear_modulus,
                         bulk_modulus=k.bulk_modulus, alpha_phi=k.alpha_phi, k_c=k.k_c,
                         sin_psi=k.sin_psi, k0=k.k0, sound_speed=k.sound_speed,
@@ -117,8 +119,7 @@ class SoilPhase:
 
     def set_params(self, **values) -> None:
         """Set the soil's run-time constants (G, K, α_φ, k_c, ψ, K0, speeds, α_Π, β_Π, ζ)."""
-        for key, value in values.items():
-            setattr(self.params[None], key, value)
+        self._constants.set(**values)
 
     def set_strength(self, friction_angle: float | None = None,
                      cohesion: float | None = None) -> None:
@@ -131,17 +132,17 @@ class SoilPhase:
         alpha_phi, k_c = derived.drucker_prager_constants(self.friction_angle, self.cohesion)
         self.set_params(alpha_phi=alpha_phi, k_c=k_c)
 
-    def upload(self, soil) -> None:
-        """The scene's initial soil (``scene.build.SoilArrays``), at rest time 0."""
-        self.particles.upload(x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma,
+    def initial_values(self, soil) -> list[tuple]:
+        """The scene's initial soil (``scene.build.SoilArrays``), at rest at time 0 (to be
+        sorted by cell): (field, array) pairs for a ``FieldTransfer``."""
+        pairs = self.particles.initial_values(x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma,
                               sigma_zz=soil.sigma_zz, v_half=soil.v, rho_half=soil.rho,
                               sigma_half=soil.sigma, sigma_zz_half=soil.sigma_zz,
                               plastic_strain=np.zeros(soil.count), mass=soil.mass,
                               **({"kind": np.zeros(soil.count, np.int32)} if self.outflow
                                  else {}))
-        if self.outflow:
-            self.removed[None] = 0
-        self.particles.sort()
+        return (pairs + ([(self.removed, np.array(0))] if self.outflow else [])
+                + self._constants.initial_values())
 
     # ----------------------------------------------------------- the walls (E30–E31)
     @ti.func

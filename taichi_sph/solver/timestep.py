@@ -7,6 +7,7 @@ cap, so launches past a stop are empty and the state stays that of the stop. Aft
 step the clock writes a status row (time, steps, failure, ...) that the host reads in one
 transfer, at most once per batch of steps.
 """
+import numpy as np
 import taichi as ti
 
 from .checks import NO_FAILURE
@@ -36,24 +37,34 @@ class Clock:
         self.go = ti.field(ti.i32, shape=())
         self.status = ti.field(ti.f64, shape=len(STATUS))
 
-    def reset(self) -> None:
-        self.dt_prev[None] = 0.0
-        self.time[None] = 0.0
-        self.steps[None] = 0
-        self.particle_steps[None] = 0.0
-        self.checks.failure[None] = NO_FAILURE
+    def initial_values(self) -> list[tuple]:
+        """Time 0, no step, no failure: (field, value) pairs for a ``FieldTransfer``."""
+        zero = np.array(0)
+        return [(self.dt_prev, zero), (self.time, zero), (self.steps, zero),
+                (self.particle_steps, zero), (self.checks.failure, np.array(NO_FAILURE))]
 
     @ti.func
-    def open(self, limit, cap):
-        """The gate of this step (``go``): no failure yet, time below the host's ``limit``
-        and steps below its ``cap``. Returns it; while it is 0 every loop of the step runs
-        over no particle."""
+    def open(self, limit, cap, stepping):
+        """The gate of this step (``go``): a step asked for (``stepping``), no failure yet,
+        time below the host's ``limit`` and steps below its ``cap``. Returns it; while it is
+        0 every loop of the step runs over no particle."""
         go = 0
-        if (self.checks.failure[None] == NO_FAILURE and self.time[None] < limit
-                and self.steps[None] < cap):
+        if (stepping != 0 and self.checks.failure[None] == NO_FAILURE
+                and self.time[None] < limit and self.steps[None] < cap):
             go = 1
         self.go[None] = go
         return go
+
+    @ti.func
+    def gate(self, limit, cap, stepping, opens: ti.template()):
+        """The step's gate: opened (``open``, the maxima cleared) by the first of the step's
+        kernels (``opens``), read by the others."""
+        if ti.static(opens):
+            go = self.open(limit, cap, stepping)
+            self.clear_maxima(go)
+            return go
+        else:
+            return self.go[None]
 
     @ti.func
     def clear_maxima(self, go):

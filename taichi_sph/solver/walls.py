@@ -64,14 +64,11 @@ class GhostWalls:
             self.box_velocity = ti.Vector.field(2, real, shape=n_boxes)
             self.box_speed = ti.field(real, shape=n_boxes)
             self.box_height = ti.field(real, shape=n_boxes)
-            lifts = np.array(scene.wall_lifts, dtype=np.float64).reshape(n_boxes, 2)
-            np_real = np.float64 if real == ti.f64 else np.float32
-            self.box_speed.from_numpy(lifts[:, 0].astype(np_real))
-            self.box_height.from_numpy(lifts[:, 1].astype(np_real))
+            self.box_lifts = np.array(scene.wall_lifts, dtype=np.float64).reshape(n_boxes, 2)
 
-    def upload(self, scene, with_volume: bool) -> None:
-        """The ghosts' fixed arrays (every phase has added its fields by now), in cell order;
-        a gate back where it started."""
+    def initial_values(self, scene, with_volume: bool) -> list[tuple]:
+        """The ghosts' fixed arrays (every phase has added its fields by now; to be sorted by
+        cell), a gate back where it started: (field, array) pairs for a ``FieldTransfer``."""
         density = (scene.cfg.materials.water or scene.cfg.materials.soil).density
         arrays = dict(x=scene.wall_x, mass=density * scene.wall_volume)
         if with_volume:                     # the soil's ghosts weigh by their volume
@@ -84,12 +81,14 @@ class GhostWalls:
             arrays["depth"] = scene.wall_depths
         if self.corners:
             arrays["corner"] = scene.wall_corners.astype(np.int32)
+        boxes = []
         if self.lifted:
             arrays["box"] = scene.wall_box.astype(np.int32)
-            self.box_lift.fill(0.0)
-            self.box_velocity.fill(0.0)
-        self.particles.upload(**arrays)
-        self.particles.sort()
+            lifts, n_boxes = self.box_lifts, self.box_lifts.shape[0]
+            boxes = [(self.box_speed, lifts[:, 0]), (self.box_height, lifts[:, 1]),
+                     (self.box_lift, np.zeros(n_boxes)),
+                     (self.box_velocity, np.zeros((n_boxes, 2)))]
+        return self.particles.initial_values(**arrays) + boxes
 
     @ti.func
     def lift(self, time, dt, go):

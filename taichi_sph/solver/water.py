@@ -107,15 +107,15 @@ class WaterPhase:
             g.add("rho", self.real)
             g.add("v", self.real, (2,))
 
-    def upload(self, scene) -> None:
-        """The scene's initial water, at rest time 0, in cell order."""
+    def initial_values(self, scene) -> list[tuple]:
+        """The scene's initial water, at rest at time 0 (in the order of the scene's arrays,
+        to be sorted by cell): (field, array) pairs for a ``FieldTransfer``."""
         w = scene.water
         arrays = dict(x=w.x, v=w.v, rho=w.rho, v_half=w.v, rho_half=w.rho, mass=w.mass)
         if self.dynamic:
             arrays["kind"] = scene.water_kind.astype(np.int32)
-            self.removed[None] = 0
-        self.particles.upload(**arrays)
-        self.particles.sort()
+        pairs = self.particles.initial_values(**arrays)
+        return pairs + ([(self.removed, np.array(0))] if self.dynamic else [])
 
     # ----------------------------------------------------------- the walls (E30–E31)
     @ti.func

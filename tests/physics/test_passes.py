@@ -10,9 +10,10 @@ pytestmark = pytest.mark.physics
 # Taichi's own launches: field access (snode readers/writers) and numpy transfers
 TAICHI_OWN = ("snode_", "ext_arr_", "fill_", "tensor_to_", "matrix_to_", "vector_to_",
               "ndarray_", "field_")
-# the solver's kernels that are not the step: the initial sorts, the ghosts at t = 0, the
-# probes, the series' sums (solver/series.py) and the status' read-back
-SETUP = {"_sort_kernel", "_ghosts_now", "sample", "_sample", "_copy"}
+# the solver's kernels that are not the step: the fixed sets' sorts at reset, the uploads
+# and reads of arrays (core/transfer.py), the probes, the series' sums (solver/series.py)
+# and the status' read-back
+SETUP = {"_sort_kernel", "move", "sample", "_sample", "_copy"}
 
 
 def _run(tmp_path, overrides, config="configs/dam_break.toml", dx=0.05, end_time=0.02):
@@ -40,7 +41,8 @@ def test_a_water_scene_compiles_its_plan_into_one_kernel_launched_once_a_step(tm
         "walls_from_water", "water_rates", "water_leapfrog", "water_sort"}
     launched, steps = _solver_launches(summary), summary["steps"]
     assert set(launched) <= {"_step"} | SETUP, launched
-    assert steps <= launched["_step"] <= steps + 2    # a batch may end past a stop: empty
+    # the reset's two (its sorts, its ghosts), and a batch may end past a stop: empty
+    assert steps + 2 <= launched["_step"] <= steps + 4
     assert launched["sample"] == steps + 1            # probes at every step, and at t = 0
     assert not any(word in name for name in summary["compiled_passes"]
                    for word in ("soil", "coupl", "seep", "inflow", "lift"))
