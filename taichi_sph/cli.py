@@ -35,8 +35,9 @@ def _stopped(what: str, err: BaseException) -> None:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="taichi-sph",
-        description="δ-SPH water (and, later, soil) in Taichi: check, run and validate scenes "
-                    "described by TOML configs (see configs/).")
+        description="2D fluid–soil interaction with δ-SPH water and Drucker–Prager soil, in "
+                    "Taichi: check, run, validate and render scenes described by TOML configs "
+                    "(see configs/; taichi-sph keys lists every key).")
     sub = p.add_subparsers(dest="command", required=True)
 
     def scene_args(sp):
@@ -92,6 +93,9 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key (as for run)")
     run_args(sp)
+    sp = sub.add_parser("keys", help="list the config keys (name, type, default, meaning)")
+    sp.add_argument("prefix", nargs="?", default="",
+                    help="only the keys starting with this (e.g. numerics. or materials.soil)")
     sp = sub.add_parser("render", help="draw a run folder's frames into an MP4 (GIF), a still "
                                        "and its comparison plots")
     sp.add_argument("run_dir", help="run folder written by taichi-sph run")
@@ -179,7 +183,21 @@ def main(argv: list[str] | None = None) -> int:
         return 141
 
 
+def _keys(prefix: str) -> int:
+    """taichi-sph keys: the config keys starting with ``prefix``, from the schema."""
+    from .config import reference
+    listing = reference.text(prefix)
+    if not listing:
+        print(f"taichi-sph: no config key starts with {prefix!r} (taichi-sph keys lists "
+              "them all)", file=sys.stderr)
+        return EXIT_CONFIG
+    print(listing, end="")
+    return 0
+
+
 def _command(args) -> int:
+    if args.command == "keys":
+        return _keys(args.prefix)
     try:
         if args.command == "render":
             return _render(args)

@@ -21,7 +21,7 @@ from .variants import OneOf
 
 
 # ---------------------------------------------------------------- structure
-def _type_name(tp) -> str:
+def type_name(tp) -> str:
     if isinstance(tp, OneOf):
         return "one of " + ", ".join(repr(a) for a in tp.choices)
     origin = typing.get_origin(tp)
@@ -41,7 +41,7 @@ def _type_name(tp) -> str:
             inner = args[0]
             if dataclasses.is_dataclass(inner):
                 return "an array of tables"
-            return f"an array of {_type_name(inner)}s"
+            return f"an array of {type_name(inner)}s"
         return f"an array of {len(args)} numbers"
     if dataclasses.is_dataclass(tp):
         return "a table"
@@ -62,16 +62,16 @@ def _convert(tp, value, key: str, source: str | None):
         if value not in choices:
             near = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ConfigError(key, value, _type_name(tp) + hint, source)
+            raise ConfigError(key, value, type_name(tp) + hint, source)
         return value
     if origin is tuple:
         args = typing.get_args(tp)
         if not isinstance(value, list):
-            raise ConfigError(key, value, _type_name(tp), source)
+            raise ConfigError(key, value, type_name(tp), source)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(args[0], v, f"{key}[{i}]", source) for i, v in enumerate(value))
         if len(value) != len(args):
-            raise ConfigError(key, value, _type_name(tp), source)
+            raise ConfigError(key, value, type_name(tp), source)
         return tuple(_convert(a, v, f"{key}[{i}]", source) for i, (a, v) in enumerate(zip(args, value)))
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -110,7 +110,7 @@ def from_dict(cls, data: dict, prefix: str, source: str | None):
         if name in data:
             kwargs[name] = _convert(hints[name], data[name], key, source)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise ConfigError(key, MISSING, f"{_type_name(hints[name])}: {f.metadata['doc']}",
+            raise ConfigError(key, MISSING, f"{type_name(hints[name])}: {f.metadata['doc']}",
                               source)
     return cls(**kwargs)
 
