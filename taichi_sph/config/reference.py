@@ -104,10 +104,8 @@ def markdown() -> str:
             continue
         out += [f"## `{top.name}`", "", _cell(top.meaning) + ".", "",
                 "| key | takes | default | meaning |", "|---|---|---|---|"]
-        for k in keys(top.name + "."):
-            if k.name.split(".")[0] == top.name:
-                out.append(f"| `{k.name}` | {_cell(k.takes)} | {_cell(k.default)} | "
-                           f"{_cell(k.meaning)} |")
+        out += [f"| `{k.name}` | {_cell(k.takes)} | {_cell(k.default)} | "
+                f"{_cell(k.meaning)} |" for k in keys(top.name + ".")]
         out.append("")
     return "\n".join(out)
 

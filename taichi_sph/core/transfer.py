@@ -22,6 +22,16 @@ def _element_shape(f) -> tuple:
     return (f.n,) if f.ndim == 1 else (f.n, f.m)
 
 
+def _size(shape: tuple) -> int:
+    return int(np.prod(shape, dtype=np.int64))
+
+
+def _buffers(sizes: list[int]) -> list[np.ndarray]:
+    """One flat buffer of each dtype, of at least one element (an empty array is no
+    kernel argument)."""
+    return [np.zeros(max(n, 1), _NUMPY[d]) for n, d in zip(sizes, _DTYPES)]
+
+
 def _layout(fields) -> tuple[list[tuple[int, int, tuple]], list[int]]:
     """Each field's (buffer, offset, numpy shape), and each buffer's length."""
     sizes = [0] * len(_DTYPES)
@@ -33,7 +43,7 @@ def _layout(fields) -> tuple[list[tuple[int, int, tuple]], list[int]]:
         which = _DTYPES.index(f.dtype)
         shape = tuple(f.shape) + _element_shape(f)
         layout.append((which, sizes[which], shape))
-        sizes[which] += int(np.prod(shape, dtype=np.int64))
+        sizes[which] += _size(shape)
     return layout, sizes
 
 
@@ -43,10 +53,9 @@ def _rows(f) -> int:
 
 @ti.func
 def _move(f: ti.template(), buf: ti.template(), offset: ti.template(), i, into: ti.template()):
-    """Element ``i`` of one field (its only one, shape ()) to (``into`` = 0) or from (1)
-    its stretch of a flat buffer, row-major as numpy lays it out."""
-    shape = ti.static(_element_shape(f))
-    base = offset + i * ti.static(int(np.prod(shape, dtype=np.int64)))
+    """Element ``i`` of one field (a field of shape () has only the one) to (``into`` = 0)
+    or from (1) its stretch of a flat buffer, row-major as numpy lays it out."""
+    base = offset + i * ti.static(_size(_element_shape(f)))
     if ti.static(len(f.shape) == 0):
         _move_at(f, (), buf, base, into)
     else:
@@ -89,7 +98,7 @@ class FieldTransfer:
         cast to the field's, as ``from_numpy`` casts)."""
         fields = tuple(f for f, _ in pairs)
         layout, sizes = _layout(fields)
-        buffers = [np.zeros(max(n, 1), _NUMPY[d]) for n, d in zip(sizes, _DTYPES)]
+        buffers = _buffers(sizes)
         for (f, values), (which, offset, shape) in zip(pairs, layout):
             values = np.asarray(values)
             if values.shape != shape:
@@ -102,11 +111,11 @@ class FieldTransfer:
     def read(self, *fields) -> list[np.ndarray]:
         """The fields' values as numpy arrays (as ``to_numpy`` gives them)."""
         layout, sizes = _layout(fields)
-        buffers = [np.zeros(max(n, 1), _NUMPY[d]) for n, d in zip(sizes, _DTYPES)]
+        buffers = _buffers(sizes)
         self._kernel(fields, layout, into=0)(*buffers)
         ti.sync()
-        return [buffers[which][offset: offset + int(np.prod(shape, dtype=np.int64))]
-                .reshape(shape) for which, offset, shape in layout]
+        return [buffers[which][offset: offset + _size(shape)].reshape(shape)
+                for which, offset, shape in layout]
 
     def _kernel(self, fields, layout, into: int):
         key = (tuple(id(f) for f in fields), into)

@@ -135,12 +135,11 @@ class SoilPhase:
     def initial_values(self, soil) -> list[tuple]:
         """The scene's initial soil (``scene.build.SoilArrays``), at rest at time 0 (to be
         sorted by cell): (field, array) pairs for a ``FieldTransfer``."""
-        pairs = self.particles.initial_values(x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma,
-                              sigma_zz=soil.sigma_zz, v_half=soil.v, rho_half=soil.rho,
-                              sigma_half=soil.sigma, sigma_zz_half=soil.sigma_zz,
-                              plastic_strain=np.zeros(soil.count), mass=soil.mass,
-                              **({"kind": np.zeros(soil.count, np.int32)} if self.outflow
-                                 else {}))
+        pairs = self.particles.initial_values(
+            x=soil.x, v=soil.v, rho=soil.rho, sigma=soil.sigma, sigma_zz=soil.sigma_zz,
+            v_half=soil.v, rho_half=soil.rho, sigma_half=soil.sigma,
+            sigma_zz_half=soil.sigma_zz, plastic_strain=np.zeros(soil.count), mass=soil.mass,
+            **({"kind": np.zeros(soil.count, np.int32)} if self.outflow else {}))
         return (pairs + ([(self.removed, np.array(0))] if self.outflow else [])
                 + self._constants.initial_values())
 

@@ -9,7 +9,6 @@ import numpy as np
 import taichi as ti
 
 from ..config import variants
-
 from ..core.particles import ParticleSet
 
 
