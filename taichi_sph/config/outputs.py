@@ -193,8 +193,10 @@ class RenderConfig:
                            "shows the walls and bodies with a margin of 2Δx", (0.0, 0.0))
     region_max: Vec2 = doc("upper-right corner of the region shown, m", (0.0, 0.0))
     particle_radius: float = doc("drawn particle radius in Δx (0.6: a disc a little larger "
-                                 "than the particle's area Δx², so a body reads as one "
-                                 "colour); at least one pixel", 0.6)
+                                 "than the particle's area Δx²); at least the radius that "
+                                 "covers the lattice at the picture's pixel pitch (about "
+                                 "0.71 Δx, so a still body shows no moiré) and one pixel",
+                                 0.6)
     interfaces: bool = doc("draw the free surface, water–sediment and erodible–immobile "
                            "interfaces (column scan, taichi_sph/validation/interfaces.py)", False)
     walls: bool = doc("draw the ghost walls", True)

@@ -116,11 +116,14 @@ class FrameRenderer:
         points = (np.concatenate([walls, first.x]) if walls.size
                   else np.array([cfg.domain.min, cfg.domain.max], dtype=float))
         self.view = make_view(self.opts, points, self.dx)
-        self.radius_px = max(self.opts.particle_radius * self.dx * self.view.scale, 0.5)
         capacity = self.walls.shape[0] + first.count
         self.raster = choose_backend(backend or self.opts.backend, self.view.width,
                                      self.view.height, capacity, log)
         self.backend = self.raster.name
+        # at least the back-end's cover of the lattice's pitch: no moiré on a still body
+        pitch = self.dx * self.view.scale
+        self.radius_px = max(self.opts.particle_radius * pitch,
+                             self.raster.cover_radius(pitch), 0.5)
         self.field = None if self.opts.color_by == "phase" else style.FIELDS[self.opts.color_by]
         lo, hi = self.opts.range
         self.range = (lo, hi) if hi > lo else default_range(cfg).get(self.opts.color_by, (0, 1))

@@ -10,6 +10,11 @@
 Both take pixel coordinates (x right, y down, pixel centres at integers), an (N, 3) float
 colour array in [0, 1] and a radius in pixels, and return an (H, W, 3) uint8 image. The
 painter's order is the array order: later particles cover earlier ones.
+
+A body of particles on its lattice (pitch p px) is drawn without moiré when its discs leave
+no pixel of the lattice uncovered: each back-end's :meth:`cover_radius` is the least radius
+that does so (a disc of 0.6 p leaves a gap at every cell's centre, the four discs'
+corner, which rounding to pixels shows in some cells and not others: stripes).
 """
 from __future__ import annotations
 
@@ -38,12 +43,60 @@ def _pack(rgb_u8: np.ndarray) -> np.ndarray:
     return rgba.view(np.uint32).ravel()
 
 
+def _lattice(pitch: float, shift: tuple[float, float], n: int = 10):
+    """Pixel centres of an n × n square lattice of ``pitch`` px, shifted by ``shift`` px."""
+    k = np.arange(n) * pitch
+    x, y = np.meshgrid(k + 2 * pitch + shift[0], k + 2 * pitch + shift[1])
+    return x.ravel(), y.ravel()
+
+
+# sub-pixel placements a lattice is tried at, px: a cover must hold wherever it falls
+SHIFTS = ((0.0, 0.0), (0.37, 0.11), (0.5, 0.5), (0.21, 0.73), (0.83, 0.42)) + tuple(
+    (a, b) for a in (0.0, 0.25, 0.5, 0.75) for b in (0.125, 0.375, 0.625, 0.875))
+
+
 class HeadlessRaster:
     name = "headless"
 
     def __init__(self, width: int, height: int, background):
         self.width, self.height = width, height
         self.background = (np.asarray(background) * 255).round().astype(np.uint8)
+
+    @staticmethod
+    @lru_cache(maxsize=64)
+    def cover_radius(pitch: float) -> float:
+        """The least radius, px, whose stencil (:func:`disc_offsets`, centres rounded to
+        pixels) covers every pixel inside a square lattice of ``pitch`` px wherever it
+        falls (SHIFTS). No pixel is farther than p/√2 + √2/2 from a rounded centre, so
+        p/√2 + 0.21 always covers; the stencil is discrete and often covers with less (at
+        2.2 px the 3 × 3 square of 0.6 p does), which drawing a lattice finds, up to
+        16 px (above, the saving is a few per cent of the disc)."""
+        bound = pitch / np.sqrt(2.0) + 0.21
+        if pitch > 16.0:
+            return bound
+        n = 10
+        size = int(np.ceil((n + 4) * pitch)) + 2
+        lo, hi = int(np.floor(2.5 * pitch)), int(np.ceil((n + 0.5) * pitch))
+        probe = HeadlessRaster(size, size, (1.0, 1.0, 1.0))
+        black = np.zeros((n * n, 3))
+
+        def covers(r: float) -> bool:
+            return all(probe.draw(*_lattice(pitch, s, n), black, r)[lo:hi, lo:hi].max() < 255
+                       for s in SHIFTS)
+
+        # the radii at which the stencil grows, between the least that can cover and bound
+        reach = int(np.ceil(bound + 0.5))
+        radii = sorted({max(float(np.hypot(i, j)) - 0.5, 0.0) for i in range(reach + 1)
+                        for j in range(i + 1)})
+        radii = [r for r in radii if 0.5 * pitch - 0.5 <= r < bound] + [bound]
+        low, high = 0, len(radii) - 1          # covering is monotone in r: bisect
+        while low < high:
+            mid = (low + high) // 2
+            if covers(radii[mid]):
+                high = mid
+            else:
+                low = mid + 1
+        return radii[low]
 
     def draw(self, px: np.ndarray, py: np.ndarray, rgb: np.ndarray, radius_px: float) -> np.ndarray:
         w, h = self.width, self.height
@@ -85,6 +138,13 @@ class GGUIRaster:
         self.canvas = self.window.get_canvas()
         self.capacity = 0
         self._allocate(max(int(capacity), 1))
+
+    @staticmethod
+    def cover_radius(pitch: float) -> float:
+        """The least radius, px, that covers a square lattice of ``pitch`` px: no pixel
+        centre is farther than p/√2 from a particle, and GGUI's circles are not rounded to
+        pixels, so p/√2 and a quarter pixel for the rasteriser's edge."""
+        return pitch / np.sqrt(2.0) + 0.25
 
     def _allocate(self, capacity: int) -> None:
         ti = self.ti

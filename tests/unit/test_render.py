@@ -1,5 +1,6 @@
 """The renderer: each back-end draws the phases where the particles are, fields through the
 colour map, overlays and videos."""
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -212,3 +213,41 @@ def test_plastic_strain_runs_by_decades_and_a_clipped_end_is_marked():
     marked = Overlay(400, 200).draw(blank, [], None,
                                     colour_bar=("strain", (1e-3, 1.0), lut, True, (False, True)))
     assert np.any(plain != marked)                 # the "≥" before the top value
+
+
+def _assert_no_moire(rows):
+    """Each width's still lattice shows no stripes (contrast under 0.5 %), where discs of
+    0.6 Δx (the radius before the cover) showed them at some pitch: the measure sees them."""
+    for row in rows:
+        assert row["contrast"] < 0.005, row
+        assert row["radius_px"] >= 0.6 * row["pitch_px"], row
+    assert max(row["contrast_at_0.6"] for row in rows) > 0.05, rows
+
+
+def test_a_still_lattice_shows_no_moire_headless():
+    from moire_lattice import measure
+    rows = measure("headless")["rows"]
+    assert {row["backend"] for row in rows} == {"headless"}
+    _assert_no_moire(rows)
+
+
+def test_a_still_lattice_shows_no_moire_in_ggui(tmp_path):
+    ok, reason = ggui_status()
+    assert ok, f"GGUI off-screen must work here (scripts/setup.sh installs lavapipe): {reason}"
+    out = tmp_path / "moire.json"
+    run = subprocess.run([sys.executable, str(HERE / "moire_lattice.py"), "ggui", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    rows = json.loads(out.read_text())["rows"]
+    assert {row["backend"] for row in rows} == {"ggui"}
+    _assert_no_moire(rows)
+
+
+def test_the_headless_cover_is_the_least_stencil_that_covers():
+    """At 2.2 px the 3 × 3 square already covers (no cost above 0.6 Δx at 100k particles on
+    1280 px); never more than the bound p/√2 + 0.21 that covers wherever the lattice falls."""
+    assert HeadlessRaster.cover_radius(2.2) < 0.6 * 2.2
+    for pitch in (1.06, 3.01, 5.5, 8.5, 11.7, 20.0):
+        r = HeadlessRaster.cover_radius(pitch)
+        assert r <= pitch / np.sqrt(2) + 0.21 + 1e-12
+        assert r >= 0.5 * pitch - 0.5
