@@ -70,8 +70,8 @@ def _parser() -> argparse.ArgumentParser:
         g.add_argument("--fps", type=float)
         g.add_argument("--width", type=int, help="picture width, px")
         g.add_argument("--height", type=int, help="picture height, px (0: region's aspect)")
-        g.add_argument("--region", nargs=4, type=float, metavar=("X0", "Y0", "X1", "Y1"),
-                       help="region shown, m")
+        g.add_argument("--view", nargs="+", metavar="X0 Y0 X1 Y1 | NAME",
+                       help="region shown: four numbers in m, or all or bed (render.view)")
         g.add_argument("--radius", type=float, help="particle radius in Δx")
         g.add_argument("--interfaces", action="store_true", default=None,
                        help="draw the free surface and sediment interfaces")
@@ -109,6 +109,14 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _float_or_text(text: str):
+    """A flag's word as a number where it is one (the loader names what it expected)."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def _render_values(args) -> dict:
     """The picture flags as render.* values, checked like the file."""
     keys = {"backend": "backend", "color_by": "color_by", "colormap": "colormap",
@@ -116,8 +124,9 @@ def _render_values(args) -> dict:
             "range": "range", "fps": "fps", "width": "width", "height": "height",
             "radius": "particle_radius", "interfaces": "interfaces", "gif": "gif"}
     values = {key: getattr(args, attr, None) for attr, key in keys.items()}
-    if getattr(args, "region", None):
-        values["region_min"], values["region_max"] = args.region[:2], args.region[2:]
+    view = getattr(args, "view", None)
+    if view:
+        values["view"] = view[0] if len(view) == 1 else [_float_or_text(v) for v in view]
     return {f"render.{key}": value for key, value in values.items() if value is not None}
 
 
@@ -318,7 +327,8 @@ def _render(args) -> int:
         print(f"taichi-sph: render --set takes render.* keys only, not {bad[0]!r}: the run "
               "is already made", file=sys.stderr)
         return EXIT_CONFIG
-    cfg = load_config(run_dir / "config.toml", args.overrides, _render_values(args))
+    cfg = load_config(run_dir / "config.toml", args.overrides, _render_values(args),
+                      written=True)
     from .io.run_folder import RunFolderError
     from .render import VideoError, render_run
     try:
@@ -346,7 +356,7 @@ def _validate_existing(run_dir: Path) -> int:
         print(f"taichi-sph: {run_dir} is not a run folder (it has no config.toml)",
               file=sys.stderr)
         return EXIT_CONFIG
-    cfg = load_config(run_dir / "config.toml")
+    cfg = load_config(run_dir / "config.toml", written=True)
     try:
         _write_validation(cfg, run_dir)
     except RunFolderError as err:

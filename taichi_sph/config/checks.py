@@ -275,9 +275,13 @@ def _check_render(cfg: SceneConfig, source) -> None:
                 f"a render.range = [low, high] with low > 0 for a log scale of {v.color_by} "
                 f"(it is {list(v.range)}; only plastic_strain's default starts above 0, at "
                 "1e-3)", source)
-    if tuple(v.region_min) != tuple(v.region_max):
-        require(box_ok(v.region_min, v.region_max), "render.region_max", list(v.region_max),
-                f"a corner above and right of render.region_min = {list(v.region_min)}", source)
+    if not isinstance(v.view, str):
+        require(box_ok(v.view[:2], v.view[2:]), "render.view", list(v.view),
+                "[x0, y0, x1, y1] with x1 > x0 and y1 > y0, m", source)
+    elif v.view == "bed":
+        require(any(b.phase == "soil" for b in cfg.bodies), "render.view", v.view,
+                "a view the scene has: bed zooms on the top of the soil, and this scene has "
+                "no soil body", source)
     require(0 < v.particle_radius <= 5, "render.particle_radius", v.particle_radius,
             "a radius in Δx, in (0, 5]", source)
     require(16 <= v.gif_width <= 4096, "render.gif_width", v.gif_width,

@@ -26,8 +26,9 @@ ProbeInterpolation = Literal["shepard", "linear"]
 RenderBackend = Literal["auto", "ggui", "headless"]
 ColourBy = Literal["phase", "pressure", "vertical_stress", "speed", "sqrt_j2", "plastic_strain"]
 ColourScale = Literal["auto", "linear", "log"]
+ViewName = Literal["all", "bed"]
 Colormap = Literal["viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm",
-                   "RdBu_r", "Blues", "jet"]
+                   "RdBu_r", "Blues", "jet", "copper", "YlOrBr"]
 
 # The [validation] tables that read a run's frames (so need run.output_interval > 0);
 # validation.cases.FRAME_CHECKS evaluates them, in this order.
@@ -44,6 +45,7 @@ PHASE_CODE = {p: k for k, p in enumerate(PHASES)}
 RMSE_INTERVAL_T = (2.0, 6.5)
 
 Vec2 = tuple[float, float]
+Box = tuple[float, float, float, float]     # x0, y0, x1, y1
 
 
 def doc(text: str, default=None, *, required: bool = False, factory=None,

@@ -14,7 +14,7 @@ from typing import Any, Iterable, Mapping
 from .checks import check_meaning
 from .errors import ConfigError
 from .parse import (apply_overrides, apply_values, from_dict, key_source, merged_chain,
-                    parse_override, read_chain, split_key)
+                    parse_override, read_chain, split_key, upgrade_written)
 from .schema import SceneConfig
 
 
@@ -26,14 +26,17 @@ def config_from_dict(raw: dict, source: str | None = None) -> SceneConfig:
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = (),
-                values: Mapping[str, Any] | None = None) -> SceneConfig:
+                values: Mapping[str, Any] | None = None, *, written: bool = False) -> SceneConfig:
     """Read a TOML scene (with the config it ``extends``, if any), apply ``--set``
     overrides (``KEY=VALUE`` texts) and ``values`` (Python values by dotted key, after
     them), and check it all. An error names the file that holds the key it is about: this
-    one, the base it extends, or ``--set``."""
+    one, the base it extends, or ``--set``. ``written``: the file is a run folder's
+    config.toml, which may hold an earlier version's keys (``parse.upgrade_written``)."""
     path = Path(path)
     layers = read_chain(path, [])                  # this file first, then its bases
     raw = merged_chain(layers)
+    if written:
+        upgrade_written(SceneConfig, raw)
     overrides = list(overrides)
     apply_overrides(raw, overrides)
     apply_values(raw, values or {})

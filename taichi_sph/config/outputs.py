@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .fields import (Colormap, ColourBy, ColourScale, InterfaceName, RMSE_INTERVAL_T,
-                     RenderBackend, Vec2, doc)
+                     RenderBackend, Vec2, Box, ViewName, doc)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -177,7 +177,13 @@ class RenderConfig:
         "phase (the paper's palette: water blue, immobile sediment red, erodible sediment "
         "green) or a field: pressure, vertical_stress, speed, sqrt_j2, plastic_strain (the "
         "last two on sediment only)", "phase")
-    colormap: Colormap = doc("matplotlib colour map for a field", "viridis")
+    colormap: Colormap = doc("matplotlib colour map for a field (of the water, where the "
+                             "field colours both phases of a scene of water and soil)",
+                             "viridis")
+    soil_colormap: Colormap = doc(
+        "the sediment's colour map where a field of both phases (pressure, vertical_stress, "
+        "speed) colours a scene of water and soil: each phase its own map, range and bar",
+        "copper")
     color_scale: ColourScale = doc(
         "how a field's values run along the colour map: linear, log (decades from "
         "render.range's low end, which must be > 0 except for plastic_strain, whose scale "
@@ -189,9 +195,11 @@ class RenderConfig:
         "colour bar range of the field in its shown unit (kPa, m/s); (0, 0) takes a physical "
         "default: pressure 0 to ρgH of the tallest body, vertical stress -ρgH to 0, speed 0 "
         "to sqrt(2gH)", (0.0, 0.0))
-    region_min: Vec2 = doc("lower-left corner of the region shown, m; region_min = region_max "
-                           "shows the walls and bodies with a margin of 2Δx", (0.0, 0.0))
-    region_max: Vec2 = doc("upper-right corner of the region shown, m", (0.0, 0.0))
+    view: ViewName | Box = doc(
+        "the region shown: [x0, y0, x1, y1] in m, or a name: all (the walls and bodies with a "
+        "margin of 2Δx) or bed (the top of the soil, 30Δx high, where the erosion is: "
+        "downstream of validation.interfaces.gate_x, under a jet where it meets the bed, "
+        "else the bed's middle; so a layer of one particle is 50 px high at 1080)", "all")
     particle_radius: float = doc("drawn particle radius in Δx (0.6: a disc a little larger "
                                  "than the particle's area Δx²); at least the radius that "
                                  "covers the lattice at the picture's pixel pitch (about "
@@ -202,7 +210,8 @@ class RenderConfig:
     walls: bool = doc("draw the ghost walls", True)
     clock: bool = doc("print the simulated time (and T = t·sqrt(g/H)) in the picture", True)
     scale_bar: bool = doc("draw a scale bar (a round length in m, about a fifth of the "
-                          "picture's width) at the bottom left", True)
+                          "picture's width) under the clock, or in a bottom corner where "
+                          "the first frame is emptier", True)
     markers: bool = doc("mark each probe in the picture (a sensor's face as a line, a point "
                         "as a ring) with its name", True)
     gif: bool = doc("write a GIF beside the MP4", False)

@@ -23,6 +23,8 @@ from .variants import OneOf
 
 # ---------------------------------------------------------------- structure
 def type_name(tp) -> str:
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        return " or ".join(type_name(a) for a in typing.get_args(tp) if a is not type(None))
     if isinstance(tp, OneOf):
         return "one of " + ", ".join(repr(a) for a in tp.choices)
     origin = typing.get_origin(tp)
@@ -53,7 +55,14 @@ def _convert(tp, value, key: str, source: str | None):
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         inner = [a for a in typing.get_args(tp) if a is not type(None)]
-        return _convert(inner[0], value, key, source)
+        if len(inner) == 1:
+            return _convert(inner[0], value, key, source)
+        for option in inner:             # a name or an array: the first that takes it
+            try:
+                return _convert(option, value, key, source)
+            except ConfigError:
+                continue
+        raise ConfigError(key, value, type_name(tp), source)
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(key, value, "a table", source)
@@ -95,6 +104,39 @@ def _convert(tp, value, key: str, source: str | None):
     raise TypeError(f"schema type {tp!r} of {key} is not handled")  # a bug in schema.py
 
 
+# keys that are gone, each with the key that does its work now
+RETIRED = {"render.region_min": "render.view = [x0, y0, x1, y1]",
+           "render.region_max": "render.view = [x0, y0, x1, y1]"}
+
+
+def upgrade_written(cls, data: dict) -> dict:
+    """A run folder's config.toml written by an earlier version, in today's keys (in place):
+    a key whose unit joined its name since (``density`` → ``density_kg_m3``) and the
+    retired render.region_min / region_max (→ render.view). Only what a run wrote is
+    upgraded so; a config a person writes is held to today's keys, with a message."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        key = key_of(f)
+        if key != f.name and f.name in data and key not in data:
+            data[key] = data.pop(f.name)
+        value, tp = data.get(key), hints[f.name]
+        inner = [a for a in typing.get_args(tp) if a is not type(None)] or [tp]
+        if isinstance(value, dict) and dataclasses.is_dataclass(inner[0]):
+            upgrade_written(inner[0], value)
+        elif isinstance(value, list) and typing.get_origin(inner[0]) is tuple:
+            item = typing.get_args(inner[0])[0]
+            if dataclasses.is_dataclass(item):
+                for table in value:
+                    if isinstance(table, dict):
+                        upgrade_written(item, table)
+    render = data.get("render")
+    if isinstance(render, dict) and ("region_min" in render or "region_max" in render):
+        lo, hi = render.pop("region_min", [0, 0]), render.pop("region_max", [0, 0])
+        if list(lo) != list(hi):
+            render.setdefault("view", [*lo, *hi])
+    return data
+
+
 def from_dict(cls, data: dict, prefix: str, source: str | None):
     """An instance of the dataclass ``cls`` from its table ``data`` (keys by their config
     names, ``fields.key_of``); ``prefix`` is the table's dotted key, for errors."""
@@ -102,6 +144,10 @@ def from_dict(cls, data: dict, prefix: str, source: str | None):
     fields = {key_of(f): f for f in dataclasses.fields(cls)}
     renamed = {f.name: key for key, f in fields.items() if key != f.name}
     for name in data:
+        if _join(prefix, name) in RETIRED:
+            raise ConfigError(_join(prefix, name), data[name],
+                              f"the key {RETIRED[_join(prefix, name)]} (it replaced this one)",
+                              source)
         if name in renamed:
             raise ConfigError(_join(prefix, name), data[name],
                               f"the key {_join(prefix, renamed[name])} (its unit is in its "

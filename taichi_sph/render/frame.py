@@ -48,11 +48,44 @@ def _even(n: float) -> int:
     return max(2 * int(round(n / 2.0)), 16)
 
 
-def make_view(opts: RenderConfig, points: np.ndarray, dx: float) -> View:
-    """The region of ``opts`` or, when unset, the bounding box of ``points`` with a margin of
-    2Δx; the height follows the aspect when 0."""
-    if tuple(opts.region_min) != tuple(opts.region_max):
-        lo, hi = tuple(opts.region_min), tuple(opts.region_max)
+# the bed view: its height in Δx, and how much of it lies under the bed's top
+BED_VIEW_DX = 30.0
+BED_VIEW_BELOW = 0.4
+ASPECT = 16.0 / 9.0          # a named view's width over height when render.height is 0
+
+
+def bed_view(cfg: SceneConfig) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The ``bed`` view, [lo, hi] in m: the soil's top, BED_VIEW_DX spacings high (so a
+    layer one particle deep is BED_VIEW_DX-th of the picture's height), where the erosion is:
+    from a quarter of the width upstream of the gate (validation.interfaces.gate_x), or
+    centred where the first jet's axis meets the bed, or on the bed's middle."""
+    dx, opts = cfg.numerics.dx, cfg.render
+    soil = [b for b in cfg.bodies if b.phase == "soil"]
+    top = max(b.max[1] for b in soil)
+    height = BED_VIEW_DX * dx
+    width = height * (opts.width / opts.height if opts.height else ASPECT)
+    check = cfg.validation.interfaces
+    if check is not None:
+        x0 = check.gate_x - 0.25 * width
+    elif cfg.inflows:
+        jet = cfg.inflows[0]
+        a = math.radians(jet.angle)
+        reach = (top - jet.position[1]) / math.sin(a) if math.sin(a) < -1e-9 else 0.0
+        x0 = jet.position[0] + reach * math.cos(a) - 0.5 * width
+    else:
+        x0 = 0.5 * (min(b.min[0] for b in soil) + max(b.max[0] for b in soil)) - 0.5 * width
+    y0 = top - BED_VIEW_BELOW * height
+    return (x0, y0), (x0 + width, y0 + height)
+
+
+def make_view(cfg: SceneConfig, points: np.ndarray) -> View:
+    """The region render.view names: a box, the bed (:func:`bed_view`) or all, the bounding
+    box of ``points`` with a margin of 2Δx; the height follows the aspect when 0."""
+    opts, dx = cfg.render, cfg.numerics.dx
+    if not isinstance(opts.view, str):
+        lo, hi = tuple(opts.view[:2]), tuple(opts.view[2:])
+    elif opts.view == "bed":
+        lo, hi = bed_view(cfg)
     else:
         lo = tuple(points.min(axis=0) - 2.0 * dx)
         hi = tuple(points.max(axis=0) + 2.0 * dx)
@@ -61,22 +94,68 @@ def make_view(opts: RenderConfig, points: np.ndarray, dx: float) -> View:
     return View(lo, hi, width, height)
 
 
-def default_range(cfg: SceneConfig) -> dict[str, tuple[float, float]]:
+def default_range(cfg: SceneConfig, phase: str | None = None) -> dict[str, tuple[float, float]]:
     """Physical colour bar ranges (in the shown units) for a scene: ρgH of its tallest body
     for the pressure (ρ the water's, or the soil's in a soil scene); for the vertical stress
     and sqrt(J2), with soil, the soil's geostatic ρ_s g H_s at the bottom of its tallest
-    body (the sediment carries the larger stress); sqrt(2gH) for speed."""
+    body (the sediment carries the larger stress); sqrt(2gH) for speed; with a jet, at least
+    its stagnation pressure ½ρU² and its speed U. With ``phase``
+    (water or soil), the ranges of that phase's own map: its density and its bodies."""
     g = math.hypot(*cfg.numerics.gravity) or 9.81
-    tallest = max((b.max[1] - b.min[1] for b in cfg.bodies), default=1.0)
-    phase = cfg.materials.water or cfg.materials.soil
-    rho = phase.density if phase is not None else 1000.0
+    bodies = [b for b in cfg.bodies if phase is None or b.phase == phase]
+    tallest = max((b.max[1] - b.min[1] for b in bodies), default=1.0)
+    own = {"water": cfg.materials.water, "soil": cfg.materials.soil}.get(phase)
+    material = own or cfg.materials.water or cfg.materials.soil
+    rho = material.density if material is not None else 1000.0
     p_scale = rho * g * tallest * 1e-3              # kPa
-    soil = [b.max[1] - b.min[1] for b in cfg.bodies if b.phase == "soil"]
+    speed = math.sqrt(2.0 * g * tallest)
+    jet = max((i.speed for i in cfg.inflows), default=0.0)
+    if jet and phase != "soil":      # a jet's water: its stagnation pressure ½ρU², its U
+        p_scale = max(p_scale, 0.5 * cfg.materials.water.density * jet ** 2 * 1e-3)
+        speed = max(speed, jet)
+    soil = [b.max[1] - b.min[1] for b in bodies if b.phase == "soil"]
     s_scale = (cfg.materials.soil.density * g * max(soil) * 1e-3
                if soil and cfg.materials.soil is not None else p_scale)
     return {"pressure": (0.0, p_scale), "vertical_stress": (-s_scale, 0.0),
-            "speed": (0.0, math.sqrt(2.0 * g * tallest)),
+            "speed": (0.0, speed),
             "sqrt_j2": (0.0, 0.5 * s_scale), "plastic_strain": (0.0, 1.0)}
+
+
+@dataclass
+class ColourMap:
+    """One colour bar: the particles it colours (a phase code, or None for all the field is
+    defined on), its range in the shown unit, its table, and whether the last frame held
+    values below / above the range."""
+    label: str
+    phase: int | None
+    range: tuple[float, float]
+    lut: np.ndarray
+    clipped: tuple[bool, bool] = (False, False)
+
+
+def colour_maps(cfg: SceneConfig, field: style.FieldSpec, log: bool) -> list[ColourMap]:
+    """The field's colour maps: one, or where a field of both phases (pressure, vertical
+    stress, speed) colours a scene of water and soil, one each (render.colormap for the
+    water, render.soil_colormap for the sediment), each with its own range, so neither
+    phase's values hide the other's and a glance tells the phases apart."""
+    opts = cfg.render
+    lo, hi = opts.range
+
+    def span(phase):
+        if hi > lo:
+            return (lo, hi)
+        found = default_range(cfg, phase).get(opts.color_by, (0, 1))
+        if log and found[0] <= 0:      # decades from the soil plot's floor
+            found = (PLASTIC_STRAIN_FLOOR, max(found[1], 10 * PLASTIC_STRAIN_FLOOR))
+        return found
+
+    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
+    if field.soil_only or phases != {"water", "soil"}:
+        return [ColourMap(field.label, None, span(None), style.colour_lut(opts.colormap))]
+    return [ColourMap(f"water: {field.label}", style.WATER, span("water"),
+                      style.colour_lut(opts.colormap)),
+            ColourMap(f"sediment: {field.label}", style.SOIL, span("soil"),
+                      style.colour_lut(opts.soil_colormap))]
 
 
 def choose_backend(name: str, width: int, height: int, capacity: int, log=print):
@@ -115,7 +194,7 @@ class FrameRenderer:
         # walls to hold the water in view.
         points = (np.concatenate([walls, first.x]) if walls.size
                   else np.array([cfg.domain.min, cfg.domain.max], dtype=float))
-        self.view = make_view(self.opts, points, self.dx)
+        self.view = make_view(cfg, points)
         capacity = self.walls.shape[0] + first.count
         self.raster = choose_backend(backend or self.opts.backend, self.view.width,
                                      self.view.height, capacity, log)
@@ -125,38 +204,47 @@ class FrameRenderer:
         self.radius_px = max(self.opts.particle_radius * pitch,
                              self.raster.cover_radius(pitch), 0.5)
         self.field = None if self.opts.color_by == "phase" else style.FIELDS[self.opts.color_by]
-        lo, hi = self.opts.range
-        self.range = (lo, hi) if hi > lo else default_range(cfg).get(self.opts.color_by, (0, 1))
         self.log = self.opts.color_scale == "log" or (self.opts.color_scale == "auto"
                                                       and self.opts.color_by == "plastic_strain")
-        if self.log and self.range[0] <= 0:      # decades from the soil plot's floor
-            self.range = (PLASTIC_STRAIN_FLOOR, max(self.range[1], 10 * PLASTIC_STRAIN_FLOOR))
-        self.clipped = (False, False)            # values below / above the range in the last frame
-        self.lut = style.colour_lut(self.opts.colormap) if self.field else None
+        self.maps = colour_maps(cfg, self.field, self.log) if self.field else []
         self.wall_px = self.view.to_pixels(self.walls) if self.walls.size else None
         self.wall_rgb = np.tile(np.asarray(style.PALETTE["wall"], np.float32),
                                 (self.walls.shape[0], 1))      # walls never change colour
         self.height_T = cfg.validation.reference_height
         self.g = math.hypot(*cfg.numerics.gravity)
         self.overlay = Overlay(self.view.width, self.view.height)
-        # the scale bar in the bottom corner the first frame leaves emptier, off the flow
+        # the scale bar where the first frame is emptiest: under the clock (the air above a
+        # tank), or a bottom corner; a tie goes in that order
         px, py = self.view.to_pixels(first.x) if first.count else (np.zeros(0), np.zeros(0))
-        low = py > 0.85 * self.view.height
-        self.scale_right = bool(np.count_nonzero(low & (px < 0.25 * self.view.width))
-                                > np.count_nonzero(low & (px > 0.75 * self.view.width)))
+        w, h = self.view.width, self.view.height
+        left, right, top, low = px < 0.25 * w, px > 0.75 * w, py < 0.2 * h, py > 0.85 * h
+        counts = {"top_left": np.count_nonzero(left & top),
+                  "bottom_left": np.count_nonzero(left & low),
+                  "bottom_right": np.count_nonzero(right & low)}
+        self.scale_corner = min(counts, key=counts.get)
         # each probe where it reads (a sensor's face from position to position + extent)
         self.markers = [(p.name, np.stack(self.view.to_pixels(
             np.array([p.position, np.add(p.position, p.extent)], dtype=float)), axis=1))
             for p in cfg.probes]
+
+    @property
+    def range(self) -> tuple[float, float] | None:
+        """The (first) colour bar's range, in the shown unit."""
+        return self.maps[0].range if self.maps else None
 
     def colours(self, snap: Snapshot) -> np.ndarray:
         base = style.phase_colours(snap)
         if self.field is None:
             return base
         values = self.field.values(snap) * self.field.unit_scale
-        finite = values[np.isfinite(values)]
-        self.clipped = (bool((finite < self.range[0]).any()), bool((finite > self.range[1]).any()))
-        return style.field_colours(values, self.lut, *self.range, base, log=self.log)
+        rgb = base.copy()
+        for m in self.maps:
+            sel = slice(None) if m.phase is None else snap.phase == m.phase
+            mine = values[sel]
+            finite = mine[np.isfinite(mine)]
+            m.clipped = (bool((finite < m.range[0]).any()), bool((finite > m.range[1]).any()))
+            rgb[sel] = style.field_colours(mine, m.lut, *m.range, base[sel], log=self.log)
+        return rgb
 
     def discs(self, snap: Snapshot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pixel centres and colours of what the back-end draws: the walls, then ``snap``."""
@@ -177,13 +265,13 @@ class FrameRenderer:
         clock = self.clock_text(snap.time) if self.opts.clock else None
         extra = {"scale": self.view.scale if self.opts.scale_bar else None,
                  "markers": self.markers if self.opts.markers else (),
-                 "scale_right": self.scale_right}
+                 "scale_corner": self.scale_corner}
         # every line drawn is named in the legend, beside the phases (or under the bar)
         named = [(style.INTERFACE_NAMES[key], colour) for key, colour in
                  style.INTERFACE_COLOURS.items() if any(c == colour for _, c in lines)]
         if self.field is not None:
-            bar = (self.field.label, self.range, self.lut, self.log, self.clipped)
-            return self.overlay.draw(image, lines, clock, colour_bar=bar, legend=named,
+            bars = [(m.label, m.range, m.lut, self.log, m.clipped) for m in self.maps]
+            return self.overlay.draw(image, lines, clock, colour_bars=bars, legend=named,
                                      **extra)
         return self.overlay.draw(image, lines, clock, legend=style.legend_entries(snap) + named,
                                  **extra)

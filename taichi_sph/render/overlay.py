@@ -44,13 +44,14 @@ class Overlay:
         self.line_width = max(2, int(round(max(width / 640, height / 240))))
         self._marker_key, self._marker_patches = None, []
 
-    def draw(self, image: np.ndarray, lines, clock: str | None, *, colour_bar=None,
-             legend=None, scale=None, markers=(), scale_right=False) -> np.ndarray:
+    def draw(self, image: np.ndarray, lines, clock: str | None, *, colour_bars=(),
+             legend=None, scale=None, markers=(), scale_corner="top_left") -> np.ndarray:
         """``image`` with the interface ``lines`` (pixel polylines and colours) over the
         particles, the probes' ``markers`` ((name, (N, 2) pixel points): one point a ring,
-        two a sensor's face), a scale bar for ``scale`` px per m (at the bottom left, or
-        right with ``scale_right``), then the clock, and the
-        colour bar or the legend, each text on a translucent card (CARD_ALPHA)."""
+        two a sensor's face), the clock, a scale bar for ``scale`` px per m (under the
+        clock, or in the ``scale_corner`` bottom_left or bottom_right), the colour bars (label, range,
+        table, log, clipped: one under the other at the top right) and the legend, each
+        text on a translucent card (CARD_ALPHA)."""
         pic = Image.fromarray(image)
         d = ImageDraw.Draw(pic)
         for pts, colour in lines:
@@ -58,14 +59,17 @@ class Overlay:
         pad = self.size // 2
         if len(markers):
             self._blend(pic, self._markers(markers, pad))
-        if scale:
-            self._scale_bar(pic, d, scale, pad, scale_right)
+        below = pad
         if clock:
-            self._panel(pic, d.textbbox((pad, pad), clock, font=self.font), pad)
+            box = d.textbbox((pad, pad), clock, font=self.font)
+            self._panel(pic, box, pad)
             d.text((pad, pad), clock, fill=_rgb255(TEXT), font=self.font)
+            below = box[3] + pad
+        if scale:
+            self._scale_bar(pic, d, scale, pad, scale_corner, below)
         top = pad
-        if colour_bar is not None:
-            top = self._colour_bar(pic, d, *colour_bar, pad) + pad
+        for bar in colour_bars:
+            top = self._colour_bar(pic, d, *bar, pad, top) + pad
         if legend:
             self._legend(pic, d, legend, pad, top)
         return np.asarray(pic)
@@ -132,15 +136,20 @@ class Overlay:
             out = under * (1.0 - a) + 255.0 * rgba[..., :3] * a
             pic.paste(Image.fromarray((out + 0.5).astype(np.uint8)), box[:2])
 
-    def _scale_bar(self, pic, d, px_per_m, pad, right=False):
+    def _scale_bar(self, pic, d, px_per_m, pad, corner="top_left", below=0):
         """A bar of a round length (1, 2 or 5 × 10^k m) about a fifth of the width, with its
-        length written above it, at the bottom left (or right)."""
+        length written above it: under ``below`` at the left (top_left), or at the bottom
+        left or right."""
         want = 0.2 * self.width / px_per_m
         power = 10.0 ** np.floor(np.log10(want))
         length = max((m * power for m in (1, 2, 5) if m * power <= want), default=power)
         bar = length * px_per_m
-        x0, y1 = (self.width - 2 * pad - bar if right else 2 * pad), self.height - 2 * pad
         label = f"{length:g} m"
+        x0 = self.width - 2 * pad - bar if corner == "bottom_right" else 2 * pad
+        if corner == "top_left":
+            y1 = below + pad // 2 + self.size + pad // 2 + self.line_width
+        else:
+            y1 = self.height - 2 * pad
         bbox = d.textbbox((x0, y1 - self.line_width - pad // 2), label, font=self.font,
                           anchor="ld")
         self._panel(pic, (x0, bbox[1], max(x0 + bar, bbox[2]), y1 + self.line_width), pad // 2)
@@ -162,7 +171,7 @@ class Overlay:
         card[...] = (1.0, 1.0, 1.0, CARD_ALPHA / 255.0)
         cls._blend(pic, [(box[1], box[0], card)])
 
-    def _colour_bar(self, pic, d, label, value_range, lut, log, clipped, pad):
+    def _colour_bar(self, pic, d, label, value_range, lut, log, clipped, pad, top):
         """The colour map under its label with the range's ends and middle (the geometric
         middle on a ``log`` scale), an end marked ≤ / ≥ where values lay past it
         (``clipped``: below, above); returns the bottom of its card."""
@@ -170,13 +179,13 @@ class Overlay:
         label_w = int(np.ceil(d.textlength(label, font=self.font)))
         bar_w, bar_h = max(self.width // 4, 60, label_w), max(self.size // 2, 6)
         x0 = max(self.width - bar_w - 3 * pad, pad)
-        y0 = pad + self.size + pad // 2
-        self._panel(pic, (x0 - pad, pad // 2, x0 + bar_w + pad,
+        y0 = top + self.size + pad // 2
+        self._panel(pic, (x0 - pad, top - pad // 2, x0 + bar_w + pad,
                           y0 + bar_h + 2 + self.size + pad // 2), pad // 2)
         ramp = (lut[np.linspace(0, lut.shape[0] - 1, bar_w).astype(int)] * 255).astype(np.uint8)
         pic.paste(Image.fromarray(np.repeat(ramp[None], bar_h, axis=0)), (x0, y0))
         d.rectangle([x0 - 1, y0 - 1, x0 + bar_w, y0 + bar_h], outline=_rgb255(TEXT))
-        d.text((x0, pad // 2), label, fill=_rgb255(TEXT), font=self.font)
+        d.text((x0, top - pad // 2), label, fill=_rgb255(TEXT), font=self.font)
         lo, hi = value_range
         mid = float(np.sqrt(lo * hi)) if log else 0.5 * (lo + hi)
         ticks = ((f"{'≤' if clipped[0] else ''}{lo:.3g}", "la", x0),

@@ -32,7 +32,7 @@ def config(backend: str, color_by: str = "phase", **render):
     soil_field = color_by in ("sqrt_j2", "plastic_strain")
     sets = [f"numerics.dx={DX}", f'render.backend="{backend}"',
             f'render.color_by="{"phase" if soil_field else color_by}"',
-            "render.width=400", "render.region_min=[0.0, 0.0]", "render.region_max=[1.0, 0.5]",
+            "render.width=400", "render.view=[0.0, 0.0, 1.0, 0.5]",
             "render.clock=false", "render.scale_bar=false", "render.markers=false"]
     sets += [f"render.{k}={v}" for k, v in render.items()]
     cfg = load_config(ROOT / "configs" / "dam_break.toml", sets)

@@ -496,7 +496,11 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("render.fps", "0", "frames per second in (0, 240]"),
     ("render.frame_interval", "-0.1", "a time interval ≥ 0"),
     ("render.range", "[2.0, 1.0]", "high ≥ low"),
-    ("render.region_max", "[-1.0, 0.5]", "a corner above and right of render.region_min"),
+    ("render.view", "[0.0, 0.0, -1.0, 0.5]", "[x0, y0, x1, y1] with x1 > x0 and y1 > y0"),
+    ("render.view", '"tank"', "one of 'all', 'bed' or an array of 4 numbers"),
+    ("render.view", "[0.0, 1.0]", "one of 'all', 'bed' or an array of 4 numbers"),
+    ("render.region_min", "[0.0, 0.0]", "the key render.view = [x0, y0, x1, y1]"),
+    ("render.view", '"bed"', "this scene has no soil body"),
     ("render.particle_radius", "0", "a radius in Δx, in (0, 5]"),
     ("render.gif", "'yes'", "true or false"),
     ("render.color_by", "'sqrt_j2'", "sqrt_j2 and plastic_strain need soil bodies"),
@@ -727,3 +731,24 @@ def test_a_key_named_without_its_unit_is_refused_naming_the_new_key(config, old,
     assert err.value.key.replace("[0]", ".0") == key
     assert f"the key {new.replace('[0]', '.0')} (its unit is in its name now)" in \
         str(err.value).replace("[0]", ".0")
+
+
+def test_a_run_folders_config_from_an_earlier_version_still_loads(tmp_path):
+    """A config.toml a run wrote before the units joined the keys and render.view replaced
+    region_min / region_max loads as written=True (taichi-sph render of an old run), while
+    the same keys in a config a person writes are refused, naming today's key."""
+    text = (REPO / "configs" / "jet_vertical.toml").read_text()
+    text = text.replace("view = [-0.02, -0.02, 0.52, 0.45]",
+                        "region_min = [-0.02, -0.02]\nregion_max = [0.52, 0.45]")
+    text = text.replace("density_kg_m3", "density").replace("friction_angle_deg",
+                                                            "friction_angle")
+    old = tmp_path / "config.toml"
+    old.write_text(text)
+    cfg = load_config(old, written=True)
+    assert cfg.render.view == (-0.02, -0.02, 0.52, 0.45)
+    assert cfg.materials.soil.friction_angle == load_config(
+        REPO / "configs" / "jet_vertical.toml").materials.soil.friction_angle
+    with pytest.raises(ConfigError) as info:
+        load_config(old)
+    assert "(its unit is in its name now)" in str(info.value) or \
+        "render.view" in str(info.value)

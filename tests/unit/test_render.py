@@ -167,7 +167,7 @@ def test_the_overlay_cards_let_what_is_under_them_show():
 
 
 def test_the_scale_bar_and_the_probes_markers_are_drawn():
-    """A round length at the bottom left, a ring at a point probe, a line along a sensor's
+    """A round length in its corner (here the bottom left), a ring at a point probe, a line along a sensor's
     face, each named once: a name that would cover another is left out."""
     from taichi_sph.render.overlay import Overlay
     from taichi_sph.render.style import MARKER
@@ -175,7 +175,8 @@ def test_the_scale_bar_and_the_probes_markers_are_drawn():
     markers = [("P1", np.array([[550.0, 100.0], [550.0, 160.0]])),
                ("P1_point", np.array([[550.0, 100.0], [550.0, 100.0]])),
                ("far", np.array([[100.0, 100.0], [100.0, 100.0]]))]
-    out = Overlay(600, 300).draw(white, [], None, scale=600 / 3.0, markers=markers)
+    out = Overlay(600, 300).draw(white, [], None, scale=600 / 3.0, markers=markers,
+                                 scale_corner="bottom_left")
     magenta = np.all(np.abs(out.astype(float) - np.asarray(MARKER) * 255) <= 2, axis=2)
     assert magenta[100:160, 545:556].sum() > 60                 # the face, drawn as a line
     assert magenta[90:111, 90:111].any() and not magenta[100, 100]   # a ring, hollow
@@ -209,9 +210,9 @@ def test_plastic_strain_runs_by_decades_and_a_clipped_end_is_marked():
     from taichi_sph.render.overlay import Overlay
     blank = np.full((200, 400, 3), 255, np.uint8)
     plain = Overlay(400, 200).draw(blank, [], None,
-                                   colour_bar=("strain", (1e-3, 1.0), lut, True, (False, False)))
+                                   colour_bars=[("strain", (1e-3, 1.0), lut, True, (False, False))])
     marked = Overlay(400, 200).draw(blank, [], None,
-                                    colour_bar=("strain", (1e-3, 1.0), lut, True, (False, True)))
+                                    colour_bars=[("strain", (1e-3, 1.0), lut, True, (False, True))])
     assert np.any(plain != marked)                 # the "≥" before the top value
 
 
@@ -251,3 +252,37 @@ def test_the_headless_cover_is_the_least_stencil_that_covers():
         r = HeadlessRaster.cover_radius(pitch)
         assert r <= pitch / np.sqrt(2) + 0.21 + 1e-12
         assert r >= 0.5 * pitch - 0.5
+
+
+def test_a_field_of_both_phases_gives_each_phase_its_own_map_range_and_bar():
+    """In a scene of water and soil, vertical stress colours the water through
+    render.colormap over its own ρ_w g H_w and the sediment through render.soil_colormap over
+    ρ_s g H_s, with a bar each; a scene of one phase keeps one map."""
+    from render_scene import ROOT, scene
+    from taichi_sph.config import load_config
+    from taichi_sph.render.frame import FrameRenderer
+    from taichi_sph.validation.interfaces import SOIL, WATER
+    snap, walls, parts = scene()
+    cfg = load_config(ROOT / "configs" / "erodible_dam_break.toml",
+                      ['render.color_by="vertical_stress"', "render.width=400",
+                       "render.view=[0.0, 0.0, 1.0, 0.5]", 'render.backend="headless"'])
+    r = FrameRenderer(cfg, walls, snap, log=lambda *_: None)
+    water, soil = r.maps
+    assert (water.phase, soil.phase) == (WATER, SOIL)
+    assert water.label.startswith("water") and soil.label.startswith("sediment")
+    assert water.range == pytest.approx((-1000 * 9.81 * 0.35e-3, 0.0), rel=1e-3)
+    assert soil.range == pytest.approx((-2683 * 9.81 * 0.1e-3, 0.0), rel=1e-3)
+    rgb = r.colours(snap)
+    lut_w, lut_s = style.colour_lut("viridis"), style.colour_lut("copper")
+    on_lut = lambda c, lut: np.abs(lut[None] - c[:, None]).max(axis=2).min(axis=1) < 1e-6
+    assert on_lut(rgb[snap.phase == WATER], lut_w).all()
+    assert on_lut(rgb[snap.phase == SOIL], lut_s).all()
+    bars = r.overlays(np.full((r.view.height, r.view.width, 3), 255, np.uint8), snap)
+    one = FrameRenderer(load_config(ROOT / "configs" / "martin_moyce.toml",
+                                    ['render.color_by="vertical_stress"', "render.width=400",
+                                     'render.backend="headless"']),
+                        walls, snap, log=lambda *_: None)
+    assert len(one.maps) == 1
+    # the two bars' copper ramp is drawn under the viridis one
+    ramp = np.abs(bars.astype(float) - 255 * lut_s[128]).max(axis=2) < 4
+    assert ramp[:, 300:].any()
