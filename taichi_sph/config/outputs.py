@@ -175,8 +175,10 @@ class RenderConfig:
         "render.fps (render RUN_DIR draws every saved frame)", 0.0)
     color_by: ColourBy = doc(
         "phase (the paper's palette: water blue, immobile sediment red, erodible sediment "
-        "green) or a field: pressure, vertical_stress, speed, sqrt_j2, plastic_strain (the "
-        "last two on sediment only)", "phase")
+        "green), a field: pressure, vertical_stress, speed, sqrt_j2, plastic_strain (the "
+        "last two on sediment only), or auto: phase where water and soil share the scene, "
+        "else pressure (water alone: one flat blue by phase) or vertical_stress (soil alone)",
+        "auto")
     colormap: Colormap = doc("matplotlib colour map for a field (of the water, where the "
                              "field colours both phases of a scene of water and soil)",
                              "viridis")
@@ -216,3 +218,13 @@ class RenderConfig:
                         "as a ring) with its name", True)
     gif: bool = doc("write a GIF beside the MP4", False)
     gif_width: int = doc("width of the GIF, px (GIFs are large)", 480)
+
+
+def resolved_colour(cfg) -> str:
+    """render.color_by with auto decided by the scene's phases (a jet's water counts)."""
+    if cfg.render.color_by != "auto":
+        return cfg.render.color_by
+    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
+    if phases == {"water", "soil"}:
+        return "phase"
+    return "vertical_stress" if phases == {"soil"} else "pressure"

@@ -22,7 +22,7 @@ def test_dam_break_demo(tmp_path):
     assert (tmp_path / "d" / "pressure_P1.png").stat().st_size > 10_000
     # render.frame_interval left to its default: 5 s of video at 30 fps, whatever the run's length
     assert result.summary["video"]["frames"] == 151
-    assert (tmp_path / "d" / "dam_break_phase.mp4").stat().st_size > 1000
+    assert (tmp_path / "d" / "dam_break_pressure.mp4").stat().st_size > 1000
 
 
 def test_build_scene_demo(tmp_path):

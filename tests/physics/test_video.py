@@ -31,9 +31,9 @@ def test_run_with_video_writes_an_mp4_and_a_still_as_it_runs(tmp_path, cli):
     summary = json.loads((out / "summary.json").read_text())
     video = summary["video"]
     assert video["backend"] == "headless" and video["frames"] == 11      # t = 0, 0.02, ..., 0.2
-    frames = _frames(out / "dam_break_phase.mp4")
+    frames = _frames(out / "dam_break_pressure.mp4")
     assert len(frames) == 11 and frames[0].shape[1] == 320
-    assert (out / "dam_break_phase.png").stat().st_size > 2000
+    assert (out / "dam_break_pressure.png").stat().st_size > 2000
     # the water moves: the first and last pictures differ
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 1.0
 
@@ -85,4 +85,4 @@ def test_an_unstable_run_keeps_its_video_up_to_the_failure(tmp_path, cli):
     assert proc.returncode == 3
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "unstable" and summary["video"]["frames"] >= 2
-    assert len(_frames(out / "dam_break_phase.mp4")) == summary["video"]["frames"]
+    assert len(_frames(out / "dam_break_pressure.mp4")) == summary["video"]["frames"]

@@ -489,7 +489,7 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("run.max_energy_rise", "-0.1", "a fraction of the initial energy ≥ 0"),
     ("numerics.initial_jitter", "-0.1", "a fraction of Δx in [0, 0.5)"),
     ("render.backend", "'opengl'", "one of 'auto', 'ggui', 'headless'"),
-    ("render.color_by", "'temperature'", "one of 'phase', 'pressure'"),
+    ("render.color_by", "'temperature'", "one of 'auto', 'phase', 'pressure'"),
     ("render.colormap", "'viridiss'", "did you mean 'viridis'"),
     ("render.width", "8", "a width of 16 to 8192 px"),
     ("render.height", "5", "0 (follow the region's aspect)"),
@@ -506,7 +506,7 @@ def test_check_with_a_bad_override_exits_2_naming_the_key():
     ("render.color_by", "'sqrt_j2'", "sqrt_j2 and plastic_strain need soil bodies"),
     ("render.color_scale", "'logg'", "one of 'auto', 'linear', 'log'"),
     ("render.color_scale", "'log'", "a render.range = [low, high] with low > 0 for a log scale "
-                                    "of phase"),
+                                    "of pressure"),
     ("render.scale_bar", "1", "true or false"),
     ("render.markers", "'no'", "true or false"),
 ])
@@ -752,3 +752,14 @@ def test_a_run_folders_config_from_an_earlier_version_still_loads(tmp_path):
         load_config(old)
     assert "(its unit is in its name now)" in str(info.value) or \
         "render.view" in str(info.value)
+
+
+@pytest.mark.parametrize("config, colour", [
+    ("martin_moyce.toml", "pressure"),                 # water alone: not one flat blue
+    ("checks/geostatic_layer.toml", "vertical_stress"),  # soil alone (it sets it too)
+    ("erodible_dam_break.toml", "phase"),              # water and soil: the paper's palette
+    ("jet_vertical.toml", "phase"),
+])
+def test_auto_colour_follows_the_scenes_phases(config, colour):
+    cfg = load_config(REPO / "configs" / config, ['render.color_by="auto"'])
+    assert cfg.render.color_by == colour
