@@ -2,7 +2,7 @@
 
     python demos/dam_break.py                      # H/Δx = 40, about half a minute
     python demos/dam_break.py --dx 0.0075          # H/Δx = 80, about two minutes
-    python demos/dam_break.py --color-by pressure  # colour by a field instead of the phase
+    python demos/dam_break.py --color-by speed     # colour by another field (or phase)
     python demos/dam_break.py --dx 0.05 --end 0.1  # a few seconds (the test does this)
 
 Writes runs/demo_dam_break/: the video dam_break_<colour>.mp4 (drawn as it runs) and its last
@@ -24,7 +24,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dx", type=float, default=0.015, help="particle spacing, m")
     ap.add_argument("--end", type=float, default=None, help="end time, s (default: config's)")
-    ap.add_argument("--color-by", default="phase", help="phase, pressure or speed")
+    ap.add_argument("--color-by", default="pressure", help="pressure, phase or speed")
     ap.add_argument("--backend", default="auto", help="auto, ggui or headless")
     ap.add_argument("--out", default=str(ROOT / "runs" / "demo_dam_break"))
     args = ap.parse_args(argv)

@@ -48,6 +48,10 @@ def _even(n: float) -> int:
     return max(2 * int(round(n / 2.0)), 16)
 
 
+# how much a body's lattice may stretch and its discs still cover it (the dam break's column
+# spreads by up to a tenth as it falls: a sieve of pinholes at the bare cover)
+COVER_STRETCH = 1.1
+
 # the bed view: its height in Δx, and how much of it lies under the bed's top
 BED_VIEW_DX = 30.0
 BED_VIEW_BELOW = 0.4
@@ -199,10 +203,11 @@ class FrameRenderer:
         self.raster = choose_backend(backend or self.opts.backend, self.view.width,
                                      self.view.height, capacity, log)
         self.backend = self.raster.name
-        # at least the back-end's cover of the lattice's pitch: no moiré on a still body
+        # at least the back-end's cover of the lattice's pitch stretched by COVER_STRETCH:
+        # no moiré on a still body, nor a sieve of gaps where the flow spreads it a little
         pitch = self.dx * self.view.scale
         self.radius_px = max(self.opts.particle_radius * pitch,
-                             self.raster.cover_radius(pitch), 0.5)
+                             self.raster.cover_radius(round(COVER_STRETCH * pitch, 3)), 0.5)
         self.field = None if self.opts.color_by == "phase" else style.FIELDS[self.opts.color_by]
         self.log = self.opts.color_scale == "log" or (self.opts.color_scale == "auto"
                                                       and self.opts.color_by == "plastic_strain")

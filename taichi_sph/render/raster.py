@@ -120,7 +120,11 @@ class HeadlessRaster:
                 xs, ys = xe + ox, ye + oy
                 ok = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
                 image[ys[ok] * w + xs[ok]] = col_edge[ok]
-        return image.view(np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+        # RGBA words to RGB bytes: Pillow's loop takes 1 ms where numpy's strided copy of
+        # the three bytes took 4.6 (960 × 560)
+        from PIL import Image
+        return np.asarray(Image.frombuffer("RGBA", (w, h), image, "raw", "RGBA", 0, 1)
+                          .convert("RGB"))
 
     def close(self) -> None:
         pass

@@ -1,5 +1,6 @@
 """The live sandbox: ``taichi-sph run CONFIG --gui`` opens a GGUI window that runs the scene with
-pause, step and reset, and sliders for the constants a course would tweak.
+pause, step, reset, a colour-by switch and a screenshot, and sliders for the constants a course
+would tweak.
 
 What a slider changes is a run-time value of the solver (its parameter struct, read by the
 kernels at every step), so it applies live and no kernel recompiles: δ of the density
@@ -10,8 +11,12 @@ in a scene of water and soil the soil's knobs and its permeability k (the seepag
 The choices frozen with ``ti.static`` at the first compile (kernel, diffusion variant, which
 terms run) are not offered.
 
-The picture is the same :class:`FrameRenderer` as the videos (headless rasteriser, shown with
-``canvas.set_image``), with GGUI's widgets drawn over it; it needs a display (Xvfb will do).
+The window is the scene, drawn by the same :class:`FrameRenderer` as the videos (headless
+rasteriser, shown with ``canvas.set_image``), with a panel docked at its right: the readout
+and the buttons are drawn into the picture and answer GGUI's queued mouse and key events (a
+click between two slow frames still counts, on the next frame), the sliders are GGUI's
+widgets below them. Each frame steps within a wall-clock budget. It needs a display (Xvfb
+will do).
 """
 
 import time
@@ -35,28 +40,65 @@ class Knob:
     high: float
 
 
-WATER_KNOBS = (Knob("delta", "delta, diffusion E12", 0.0, 0.5),
-               Knob("alpha", "alpha, visc. E3", 0.0, 0.5),
-               Knob("beta", "beta, visc. E3", 0.0, 2.0))
-SOIL_KNOBS = (Knob("zeta", "zeta, stress diff. E24", 0.0, 0.5),
-              Knob("alpha", "alpha, visc. E3", 0.0, 0.5),
-              Knob("beta", "beta, visc. E3", 0.0, 2.0),
-              Knob("friction_angle", "phi, degrees E15", 0.0, 45.0),
-              Knob("cohesion", "c, Pa E16", 0.0, 5000.0))
-COUPLING_KNOBS = (Knob("permeability", "k, m/s seepage E28", 1e-5, 0.05),)
+WATER_KNOBS = (Knob("delta", "delta E12", 0.0, 0.5),
+               Knob("alpha", "alpha E3", 0.0, 0.5),
+               Knob("beta", "beta E3", 0.0, 2.0))
+SOIL_KNOBS = (Knob("zeta", "zeta E24", 0.0, 0.5),
+              Knob("alpha", "alpha E3", 0.0, 0.5),
+              Knob("beta", "beta E3", 0.0, 2.0),
+              Knob("friction_angle", "phi deg E15", 0.0, 45.0),
+              Knob("cohesion", "c Pa E16", 0.0, 5000.0))
+COUPLING_KNOBS = (Knob("permeability", "k m/s E28", 1e-5, 0.05),)
 FRAME_BUDGET_S = 1.0 / 20     # wall time a frame may take, stepping, drawing and showing
+PANEL_WIDTH = 300             # the docked panel, px
+MIN_HEIGHT = 560              # the window's height at least: the panel fits (a wide scene is letterboxed)
+PANEL_COLOUR = (236, 236, 236)
+BUTTON_HEIGHT = 30
+PANEL_REFRESH_S = 0.25        # the readout is drawn anew at most this often (and on a press)
 LIVE_WIDTH = 960              # the live picture's width at most, px (videos: render.width)
 FIRST_STEPS = 4               # steps of a frame before the step's cost is known
 MAX_LAG_S = 0.5               # shown seconds the simulation may fall behind its clock
 STRENGTH = ("friction_angle", "cohesion")     # set through SoilPhase.set_strength
 
 
+# the buttons, top to bottom: what each does, its key (GGUI's name for it) and its label
+BUTTONS = (("pause", " ", "pause / run  [space]"), ("step", "n", "step  [n]"),
+           ("reset", "r", "reset  [r]"), ("colour", "c", "colour by  [c]"),
+           ("screenshot", "p", "screenshot  [p]"))
+COLOURS = ("phase", "pressure", "speed", "vertical_stress")       # what [c] cycles through
+SOIL_COLOURS = ("sqrt_j2", "plastic_strain")
+
+
+TILE = 32     # _to_canvas's tile, px: its reads and writes both stay in the cache
+
+
 @ti.kernel
-def _to_canvas(pixels: ti.template(), image: ti.template()):
-    """Bytes by (row, column), row 0 at the top, into GGUI's floats by (x, y), y up."""
-    rows = pixels.shape[0]
-    for x, y in image:
-        image[x, y] = ti.cast(pixels[rows - 1 - y, x], ti.f32) / 255.0
+def _to_canvas(pixels: ti.types.ndarray(dtype=ti.u8, ndim=3),
+               image: ti.types.ndarray(dtype=ti.u32, ndim=2), x0: ti.i32):
+    """A picture's bytes by (row, column), row 0 at the top, into the window's RGBA words by
+    (x, y), y up, from column x0: GGUI's own layout, in one pass by tiles (numpy's
+    transpose took 10 ms a frame, GGUI's conversion of bytes 40, untiled 9)."""
+    rows, columns = pixels.shape[0], pixels.shape[1]
+    for tx, ty in ti.ndrange((columns + TILE - 1) // TILE, (rows + TILE - 1) // TILE):
+        for i, j in ti.ndrange(TILE, TILE):
+            row, x = ty * TILE + i, tx * TILE + j
+            if row < rows and x < columns:
+                image[x0 + x, rows - 1 - row] = (
+                    ti.cast(pixels[row, x, 0], ti.u32)
+                    | (ti.cast(pixels[row, x, 1], ti.u32) << 8)
+                    | (ti.cast(pixels[row, x, 2], ti.u32) << 16)
+                    | (ti.cast(255, ti.u32) << 24))
+
+
+def _show_words(canvas, words: np.ndarray) -> None:
+    """Hand GGUI's canvas the window's RGBA words as they are: its public set_image takes
+    floats or bytes and converts them (40 ms at 1260 × 560 from bytes); where this Taichi's
+    canvas has no such entry, the public one, from bytes."""
+    try:
+        from taichi.ui.utils import get_field_info
+        canvas.canvas.set_image(get_field_info(words))
+    except (ImportError, AttributeError):
+        canvas.set_image(np.ascontiguousarray(words.view(np.uint8).reshape(*words.shape, 4)))
 
 
 class Sandbox:
@@ -93,23 +135,45 @@ class Sandbox:
         self.fps = 0.0
         self.steps_per_s = 0.0
         self.behind = False
-        first = self._snapshot()
-        live = replace(cfg, render=replace(cfg.render, width=min(cfg.render.width, LIVE_WIDTH)))
-        self.renderer = FrameRenderer(live, scene.wall_x, first, backend="headless", log=log)
-        self.width, self.height = self.renderer.view.width, self.renderer.view.height
-        self.panel_height = 0.36
+        self.first = self._snapshot()         # fixes the view, whatever the colour
+        self.scene_walls = scene.wall_x
+        self.colours = COLOURS + (SOIL_COLOURS if plan.has_soil else ())
+        self.color_by = cfg.render.color_by
+        self._renderer()
+        self.width = self.renderer.view.width + PANEL_WIDTH       # the scene, then the panel
+        self.height = self.renderer.view.height
         self.window = ti.ui.Window(f"taichi-sph sandbox: {cfg.case.name}",
                                    (self.width, self.height), show_window=show_window,
-                                   vsync=show_window)
+                                   vsync=False)
         self.canvas = self.window.get_canvas()
         self.gui = self.window.get_gui()
-        self.image = ti.Vector.field(3, ti.f32, shape=(self.width, self.height))
-        # the picture as drawn, (rows, columns) of bytes: uploaded as it is and turned into
-        # GGUI's (x, y)-indexed floats on the device (numpy's transpose and cast took 16 ms
-        # of a 76 ms frame at 1280 × 722)
-        self.pixels = ti.Vector.field(3, ti.u8, shape=(self.height, self.width))
+        # the window's picture as GGUI takes it, RGBA bytes by (x, y): the scene's and the
+        # panel's pictures are put in by _to_canvas (GGUI packs it on its own)
+        self.image = np.zeros((self.width, self.height), np.uint32)
+        self.panel = _Panel(self.renderer.view.width, self.height)
         self.last_draw = time.perf_counter()
         self.failure = None
+        self.message = ""                # the last screenshot's path, or what went wrong
+        self._panel_at, self._panel_paused = -1e9, None      # when the readout was drawn
+        self.shots = 0
+
+    def _renderer(self) -> None:
+        """The live picture's renderer for the colour chosen: at most LIVE_WIDTH wide, at
+        least MIN_HEIGHT high (a wide scene letterboxed), the view of the first frame."""
+        opts = self.cfg.render
+        width = min(opts.width, LIVE_WIDTH)
+        natural = self._natural_height(width)
+        live = replace(self.cfg, render=replace(opts, width=width, color_by=self.color_by,
+                                                height=max(natural, MIN_HEIGHT)))
+        self.renderer = FrameRenderer(live, self.scene_walls, self.first, backend="headless",
+                                      log=self.log)
+
+    def _natural_height(self, width: int) -> int:
+        from .frame import make_view
+        points = (np.concatenate([self.scene_walls, self.first.x]) if self.scene_walls.size
+                  else np.array([self.cfg.domain.min, self.cfg.domain.max], dtype=float))
+        opts = replace(self.cfg.render, width=width)
+        return make_view(replace(self.cfg, render=opts), points).height
 
     # ---------------------------------------------------------------- controls
     def set_constant(self, param: str, value: float) -> None:
@@ -154,6 +218,49 @@ class Sandbox:
         self.failure = None
         self.target_time = 0.0
 
+    def cycle_colour(self) -> str:
+        """Colour by the next of phase, pressure, speed, vertical stress (and the soil's
+        sqrt(J2) and plastic strain in a soil scene); returns it."""
+        k = self.colours.index(self.color_by) if self.color_by in self.colours else -1
+        self.color_by = self.colours[(k + 1) % len(self.colours)]
+        self._renderer()
+        return self.color_by
+
+    def press(self, action: str) -> None:
+        """What a button or its key does."""
+        if action == "pause":
+            self.toggle_pause()
+        elif action == "step":
+            self.step_once()
+        elif action == "reset":
+            self.reset()
+        elif action == "colour":
+            self.cycle_colour()
+        elif action == "screenshot":
+            self.shots += 1
+            path = Path("runs", "screenshots",
+                        f"{self.cfg.case.name}_{self.color_by}_{self.shots:03d}.png")
+            self.message = f"saved {self.screenshot(path)}"
+            self.log(f"sandbox: {self.message}")
+
+    def handle_events(self) -> list[str]:
+        """The clicks and keys GGUI queued since the last frame, each done: a click on a
+        button (where the cursor is now) or its key. Returns what was done."""
+        done = []
+        for event in self.window.get_events(ti.ui.PRESS):
+            action = None
+            if event.key == ti.ui.LMB:
+                x, y = self.window.get_cursor_pos()         # fractions, y up
+                action = self.panel.button_at(x * self.width - self.renderer.view.width,
+                                              (1.0 - y) * self.height)
+            else:
+                action = next((a for a, key, _ in BUTTONS if event.key == key), None)
+            if action:
+                self.press(action)
+                done.append(action)
+                self._panel_at = -1e9        # the readout says what the press did
+        return done
+
     def _advance(self, *, seconds: float = 0.0, steps: int = 0) -> None:
         """``steps`` steps, or towards the clock moved on by ``seconds`` of simulated time in
         as many steps as the frame's budget allows (``behind`` says when it could not)."""
@@ -186,8 +293,8 @@ class Sandbox:
 
     # ---------------------------------------------------------------- one frame
     def frame(self, wall_dt: float | None = None) -> None:
-        """Advance by the time scale (unless paused) within the frame's budget, draw, handle
-        the widgets, show."""
+        """The clicks and keys since the last frame, then advance by the time scale (unless
+        paused) within the frame's budget, draw, the sliders, show."""
         now = time.perf_counter()
         dt = (now - self.last_draw) if wall_dt is None else wall_dt
         self.last_draw = now
@@ -196,6 +303,7 @@ class Sandbox:
             if wall_dt is None:   # the last frame's drawing, widgets and showing: its rest
                 rest = max(dt - self.stepping_s, 0.0)
                 self.overhead_s = rest if not self.overhead_s else 0.5 * (self.overhead_s + rest)
+        self.handle_events()
         self.stepping_s = 0.0
         if not self.paused:
             self._advance(seconds=self.time_scale * min(dt, 0.1))
@@ -206,31 +314,35 @@ class Sandbox:
         self._widgets()
         self.frames += 1
 
+    def status(self) -> list[str]:
+        """The panel's readout."""
+        lines = [f"t = {self.sim.time:.3f} s, {self.sim.steps} steps",
+                 f"{self.fps:.0f} fps, {self.steps_per_s:.0f} steps/s",
+                 "paused" if self.paused else f"time scale {self.time_scale:.2f}"]
+        if self.behind and not self.paused:
+            lines.append("behind the clock: the step is slow")
+        if self.failure:
+            lines.append("unstable: reset to start again")
+        lines.append(f"colour: {self.color_by}")
+        if self.message:
+            lines.append(self.message)
+        return lines
+
     def draw(self) -> None:
-        snap = self._snapshot()
-        picture = self.renderer.render(snap)
-        self.pixels.from_numpy(picture)
-        _to_canvas(self.pixels, self.image)
-        self.canvas.set_image(self.image)
+        picture = self.renderer.render(self._snapshot())
+        _to_canvas(np.ascontiguousarray(picture), self.image, 0)
+        now = time.perf_counter()
+        if self.paused != self._panel_paused or now - self._panel_at > PANEL_REFRESH_S:
+            panel = self.panel.draw(self.status(), paused=self.paused)
+            _to_canvas(panel, self.image, picture.shape[1])
+            self._panel_at, self._panel_paused = now, self.paused
+        _show_words(self.canvas, self.image)
 
     def _widgets(self) -> None:
         g = self.gui
-        # top centre (fractions of the window, y from the top): clear of the clock, the
-        # legend or colour bar, and of the floor where the water gathers
-        with g.sub_window("controls", 0.25, 0.07, 0.5, self.panel_height) as w:
-            w.text(f"t = {self.sim.time:.3f} s, {self.sim.steps} steps"
-                   + ("  (paused)" if self.paused else ""))
-            w.text(f"{self.fps:.0f} fps, {self.steps_per_s:.0f} steps/s"
-                   + ("  slower than the time scale: the step is slow" if self.behind
-                      and not self.paused else ""))
-            if self.failure:
-                w.text("unstable: reset to start again")
-            if w.button("pause" if not self.paused else "run"):
-                self.toggle_pause()
-            if w.button("step"):
-                self.step_once()
-            if w.button("reset"):
-                self.reset()
+        x0 = self.renderer.view.width / self.width
+        top = self.panel.sliders_top / self.height
+        with g.sub_window("constants", x0, top, PANEL_WIDTH / self.width, 1.0 - top) as w:
             for k in self.knobs:
                 now = self.constant(k.param)
                 value = w.slider_float(k.label, now, k.low, k.high)
@@ -240,10 +352,16 @@ class Sandbox:
                                              0.01, 2.0)
 
     def screenshot(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.window.save_image(str(path))
-        return path
+        """The scene now, at render.width (the window's picture is at most LIVE_WIDTH), as a
+        PNG."""
+        from . import save_png
+        opts = replace(self.cfg.render, color_by=self.color_by)
+        full = FrameRenderer(replace(self.cfg, render=opts), self.scene_walls, self.first,
+                             backend="headless", log=lambda *_: None)
+        try:
+            return save_png(full.render(self._snapshot()), path)
+        finally:
+            full.close()
 
     @property
     def running(self) -> bool:
@@ -251,6 +369,54 @@ class Sandbox:
 
     def show(self) -> None:
         self.window.show()
+
+
+class _Panel:
+    """The docked panel's picture: the readout at the top, the buttons under it (drawn once,
+    their boxes kept for the clicks), and room for the sliders below."""
+
+    def __init__(self, left: int, height: int):
+        from .overlay import _font
+        self.height = height
+        self.size = 16
+        self.font = _font(self.size)
+        self.lines = 7                                     # readout lines kept room for
+        top = 10 + self.lines * (self.size + 6)
+        self.boxes = {action: (10, top + k * (BUTTON_HEIGHT + 6), PANEL_WIDTH - 10,
+                               top + k * (BUTTON_HEIGHT + 6) + BUTTON_HEIGHT)
+                      for k, (action, _, _) in enumerate(BUTTONS)}
+        self.sliders_top = top + len(BUTTONS) * (BUTTON_HEIGHT + 6) + 6
+        self._base = {paused: self._buttons(paused) for paused in (False, True)}
+
+    def _buttons(self, paused: bool) -> np.ndarray:
+        from PIL import Image, ImageDraw
+        pic = Image.new("RGB", (PANEL_WIDTH, self.height), PANEL_COLOUR)
+        d = ImageDraw.Draw(pic)
+        for action, _, label in BUTTONS:
+            box = self.boxes[action]
+            on = action == "pause" and paused
+            d.rectangle(box, fill=(66, 150, 250) if on else (200, 215, 235),
+                        outline=(90, 110, 140))
+            text = label.replace("pause / run", "run") if on else label.replace(
+                "pause / run", "pause")
+            d.text((box[0] + 10, (box[1] + box[3]) // 2), text, fill=(20, 20, 20),
+                   font=self.font, anchor="lm")
+        return np.asarray(pic)
+
+    def button_at(self, x: float, y: float) -> str | None:
+        """The button under the panel's pixel (x, y), if any."""
+        return next((a for a, (x0, y0, x1, y1) in self.boxes.items()
+                     if x0 <= x <= x1 and y0 <= y <= y1), None)
+
+    def draw(self, lines: list[str], paused: bool) -> np.ndarray:
+        from PIL import Image, ImageDraw
+        base = self._base[paused]
+        top = self.boxes[BUTTONS[0][0]][1]
+        pic = Image.fromarray(base[:top].copy())
+        d = ImageDraw.Draw(pic)
+        for k, text in enumerate(lines[:self.lines]):
+            d.text((10, 8 + k * (self.size + 6)), text, fill=(20, 20, 20), font=self.font)
+        return np.concatenate([np.asarray(pic), base[top:]], axis=0)
 
 
 def run_sandbox(cfg: SceneConfig, *, max_frames: int = 0, screenshot: str | None = None) -> int:

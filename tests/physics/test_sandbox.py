@@ -17,7 +17,8 @@ import numpy as np
 from taichi_sph.config import load_config
 from taichi_sph.render.sandbox import Sandbox
 
-cfg = load_config('configs/dam_break.toml', ['numerics.dx=0.05', 'render.width=480'])
+cfg = load_config('configs/dam_break.toml', ['numerics.dx=0.05', 'render.width=480',
+                                             'render.color_by="phase"'])
 box = Sandbox(cfg)
 x0 = box.sim.water_state()['x']
 for _ in range(10):
@@ -71,7 +72,7 @@ def _xvfb():
 def _drive(script: Path, text: str) -> None:
     """Run a script that drives a Sandbox on a virtual display; it must end with 'driven'."""
     script.write_text(text)
-    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 800x600x24", sys.executable,
+    proc = subprocess.run([_xvfb(), "-a", "-s", "-screen 0 1400x900x24", sys.executable,
                            str(script)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "driven" in proc.stdout
@@ -163,3 +164,89 @@ def test_sandbox_drives_a_coupled_scene_with_its_gate(tmp_path):
     """A scene of water and soil shows both phases and the gate where it has risen to, with
     the soil's knobs and the permeability."""
     _drive(tmp_path / "drive_coupled.py", COUPLED_DRIVE)
+
+
+CLICK_DRIVE = """
+import time
+import numpy as np
+from Xlib import X, XK, display
+from Xlib.ext import xtest
+from taichi_sph.config import load_config
+from taichi_sph.render.sandbox import Sandbox
+
+cfg = load_config('configs/dam_break.toml', ['numerics.dx=0.015'])    # 3200 particles
+box = Sandbox(cfg)
+for _ in range(3):
+    box.frame(); box.show()
+x = display.Display()
+
+def window(w):
+    for child in w.query_tree().children:
+        if (child.get_wm_name() or '').startswith('taichi-sph sandbox'):
+            return child
+        found = window(child)
+        if found:
+            return found
+
+win = window(x.screen().root)
+assert win is not None
+x0, y0, x1, y1 = box.panel.boxes['pause']
+win.warp_pointer(box.renderer.view.width + (x0 + x1) // 2, (y0 + y1) // 2)
+x.sync()
+# a click while a frame is being drawn: both halves of it land before the next frame
+box.frame()
+xtest.fake_input(x, X.ButtonPress, 1); xtest.fake_input(x, X.ButtonRelease, 1); x.sync()
+time.sleep(0.05)
+assert not box.paused
+box.show()                      # the window takes in what happened since the last frame
+box.frame()                     # and the next frame does it
+assert box.paused, 'the click on pause was lost'
+t = box.sim.time
+box.show(); box.frame(); box.show()
+assert box.sim.time == t        # paused: no time passes
+# the keys: c the colour, n a step, space runs again
+for name, check in (('c', lambda: box.color_by == 'speed'),
+                    ('n', lambda: box.sim.time > t),
+                    ('space', lambda: not box.paused)):
+    code = x.keysym_to_keycode(XK.string_to_keysym(name))
+    xtest.fake_input(x, X.KeyPress, code); xtest.fake_input(x, X.KeyRelease, code); x.sync()
+    time.sleep(0.05)
+    box.show(); box.frame()
+    assert check(), name
+# a click beside the buttons does nothing
+win.warp_pointer(box.renderer.view.width // 2, box.height // 2); x.sync()
+xtest.fake_input(x, X.ButtonPress, 1); xtest.fake_input(x, X.ButtonRelease, 1); x.sync()
+time.sleep(0.05)
+box.show(); box.frame()
+assert not box.paused and box.color_by == 'speed'
+box.show()
+print('driven')
+"""
+
+
+def test_a_click_on_pause_takes_effect_on_the_next_frame_at_3200_particles(tmp_path):
+    """A real click (XTest, on Xvfb) on the docked panel's pause button between two frames
+    of the 3200-particle dam break pauses it on the next frame; its keys (c, n, space) do
+    what the buttons do; a click on the scene does nothing."""
+    _drive(tmp_path / "drive_click.py", CLICK_DRIVE)
+
+
+def test_the_panel_is_docked_beside_the_scene_and_the_colour_switch_cycles(tmp_path):
+    script = tmp_path / "drive_panel.py"
+    _drive(script, """
+from taichi_sph.config import load_config
+from taichi_sph.render.sandbox import PANEL_WIDTH, Sandbox, MIN_HEIGHT
+cfg = load_config('configs/erodible_dam_break.toml', ['numerics.dx=0.04', 'render.width=480'])
+box = Sandbox(cfg)
+# the scene keeps its whole width, the panel is beside it, and a wide scene is letterboxed
+# to a height the panel fits in
+assert box.width == box.renderer.view.width + PANEL_WIDTH and box.renderer.view.width == 480
+assert box.height == MIN_HEIGHT >= box.panel.sliders_top + 30 * (len(box.knobs) + 1)
+seen = [box.color_by]
+for _ in range(len(box.colours)):
+    seen.append(box.cycle_colour())
+assert seen[0] == seen[-1] == 'phase' and set(seen) == set(box.colours)
+assert {'sqrt_j2', 'plastic_strain'} <= set(box.colours)
+box.frame(wall_dt=0.04); box.show()
+print('driven')
+""")
