@@ -8,6 +8,10 @@ the overlays, the encoder).
 
     python benchmarks/render.py              # 1000 frames per back-end (about 3 min)
     python benchmarks/render.py --frames 100 # quicker
+    python benchmarks/render.py --frames 200 --base c0b68c4 --rounds 3
+        # against an earlier commit, side by side: each round runs the base's own script (in
+        # a worktree under benchmarks/out/render/) and this one, alternating, in processes
+        # of their own, and the table gives each side's median
 
 Writes benchmarks/RENDER.md (committed) and benchmarks/results_render.json; the videos go
 to benchmarks/out/render/ (ignored).
@@ -97,12 +101,85 @@ def write_table(rows, path: Path, command: str) -> None:
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
+def _worktree(commit: str) -> Path:
+    """A checkout of ``commit`` under benchmarks/out/render/, made once."""
+    import subprocess
+    tree = OUT / f"base-{commit}"
+    if not (tree / "benchmarks" / "render.py").exists():
+        OUT.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), commit], cwd=ROOT,
+                       check=True, capture_output=True)
+    return tree
+
+
+def _one(tree: Path, frames: int, particles: int, backend: str) -> dict:
+    """One run of ``tree``'s benchmarks/render.py for one back-end, in its own process."""
+    import subprocess
+    proc = subprocess.run([sys.executable, str(tree / "benchmarks" / "render.py"),
+                           "--frames", str(frames), "--particles", str(particles),
+                           "--backends", backend], cwd=tree, capture_output=True, text=True,
+                          timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-3000:])
+    return json.loads((tree / "benchmarks" / "results_render.json").read_text())[0]
+
+
+def compare(args) -> None:
+    """Base against this tree, alternating rounds, into RENDER.md's side-by-side table."""
+    import statistics
+    import subprocess
+    base = _worktree(args.base)
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                          capture_output=True, text=True).stdout.strip()
+    runs = {(b, side): [] for b in args.backends for side in ("base", "new")}
+    saved = (ROOT / "benchmarks" / "results_render.json").read_text() \
+        if (ROOT / "benchmarks" / "results_render.json").exists() else None
+    for k in range(args.rounds):
+        for b in args.backends:
+            for side, tree in (("base", base), ("new", ROOT)) if k % 2 == 0 else \
+                    (("new", ROOT), ("base", base)):
+                runs[b, side].append(_one(tree, args.frames, args.particles, b))
+                print(b, side, f"{runs[b, side][-1]['ms_per_frame']:.1f} ms", flush=True)
+    if saved is not None:
+        (ROOT / "benchmarks" / "results_render.json").write_text(saved)
+    command = (f"python benchmarks/render.py --frames {args.frames} --base {args.base} "
+               f"--rounds {args.rounds}")
+    lines = ["", "## Against an earlier commit, side by side", "",
+             f"Written by `{command}` on {time.strftime('%Y-%m-%d')}: {args.base} against "
+             f"{head} (and the work tree), {args.rounds} alternating rounds, each run in a "
+             "process of its own; medians.", "",
+             "| back-end | commit | picture | ms a frame, each round | median | colours, view | "
+             "discs | overlays | encode | new / base |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for b in args.backends:
+        med = {side: statistics.median(r["ms_per_frame"] for r in runs[b, side])
+               for side in ("base", "new")}
+        for side in ("base", "new"):
+            rows = runs[b, side]
+            parts = {key: statistics.median(r["parts_ms"][key] for r in rows)
+                     for key in rows[0]["parts_ms"]}
+            ratio = f"{med['new'] / med['base']:.2f}" if side == "new" else ""
+            lines.append(f"| {b} | {args.base if side == 'base' else head} | "
+                         f"{rows[0]['size'][0]}×{rows[0]['size'][1]} | "
+                         + ", ".join(f"{r['ms_per_frame']:.1f}" for r in rows)
+                         + f" | {med[side]:.1f} | {parts['colours and view']:.1f} | "
+                         f"{parts['discs']:.1f} | {parts['overlays']:.1f} | "
+                         f"{parts['encode']:.1f} | {ratio} |")
+    path = ROOT / "benchmarks" / "RENDER.md"
+    text = path.read_text(encoding="utf-8").split("\n## Against an earlier commit")[0]
+    path.write_text(text.rstrip("\n") + "\n" + "\n".join(lines) + "\n", encoding="utf-8")
+    print("\n".join(lines))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--particles", type=int, default=100_000)
     ap.add_argument("--backends", nargs="+", default=["headless", "ggui"])
+    ap.add_argument("--base", help="a commit to compare with, side by side")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds with --base")
     args = ap.parse_args()
+    if args.base:
+        return compare(args)
     cfg, x0, walls = scene(args.particles)
     rows = []
     for b in args.backends:

@@ -215,7 +215,8 @@ class RenderConfig:
                           "picture's width) under the clock, or in a bottom corner where "
                           "the first frame is emptier", True)
     markers: bool = doc("mark each probe in the picture (a sensor's face as a line, a point "
-                        "as a ring) with its name", True)
+                        "as a ring) with its name, and name each walls[] block (a gate) "
+                        "above it", True)
     gif: bool = doc("write a GIF beside the MP4", False)
     gif_width: int = doc("width of the GIF, px (GIFs are large)", 480)
 

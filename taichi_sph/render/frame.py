@@ -227,6 +227,10 @@ class FrameRenderer:
                   "bottom_left": np.count_nonzero(left & low),
                   "bottom_right": np.count_nonzero(right & low)}
         self.scale_corner = min(counts, key=counts.get)
+        # each named wall block (a gate) by its name, above its top's middle
+        self.labels = [(w.name, tuple(np.ravel(self.view.to_pixels(
+            np.array([[0.5 * (w.min[0] + w.max[0]), w.max[1]]], dtype=float)))))
+            for w in cfg.walls] if self.opts.walls else []
         # each probe where it reads (a sensor's face from position to position + extent)
         self.markers = [(p.name, np.stack(self.view.to_pixels(
             np.array([p.position, np.add(p.position, p.extent)], dtype=float)), axis=1))
@@ -270,7 +274,8 @@ class FrameRenderer:
         clock = self.clock_text(snap.time) if self.opts.clock else None
         extra = {"scale": self.view.scale if self.opts.scale_bar else None,
                  "markers": self.markers if self.opts.markers else (),
-                 "scale_corner": self.scale_corner}
+                 "scale_corner": self.scale_corner,
+                 "labels": self.labels if self.opts.markers else ()}
         # every line drawn is named in the legend, beside the phases (or under the bar)
         named = [(style.INTERFACE_NAMES[key], colour) for key, colour in
                  style.INTERFACE_COLOURS.items() if any(c == colour for _, c in lines)]

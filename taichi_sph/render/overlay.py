@@ -64,13 +64,15 @@ class Overlay:
         self._layers: dict = {}
 
     def draw(self, image: np.ndarray, lines, clock: str | None, *, colour_bars=(),
-             legend=None, scale=None, markers=(), scale_corner="top_left") -> np.ndarray:
+             legend=None, scale=None, markers=(), scale_corner="top_left",
+             labels=()) -> np.ndarray:
         """``image`` with the interface ``lines`` (pixel polylines and colours) over the
         particles, the clock, and the still layer: the probes' ``markers`` ((name, (N, 2)
         pixel points): one point a ring, two a sensor's face), a scale bar for ``scale`` px
         per m (under the clock, or in the ``scale_corner`` bottom_left or bottom_right), the
         colour bars ((label, range, table, log, clipped), one under the other at the top
-        right) and the legend; each text on a translucent card (CARD_ALPHA)."""
+        right), the legend and ``labels`` ((name, (x, y)): a name centred above the point,
+        the walls'); each text on a translucent card (CARD_ALPHA)."""
         out = np.array(image[..., :3])
         if lines:
             pic = Image.fromarray(out)
@@ -88,11 +90,12 @@ class Overlay:
                scale, scale_corner, below,
                tuple((label, tuple(r), id(lut), log, tuple(c))
                      for label, r, lut, log, c in colour_bars),
-               tuple((name, tuple(colour)) for name, colour in legend or ()))
+               tuple((name, tuple(colour)) for name, colour in legend or ()),
+               tuple((name, tuple(np.round(xy, 1))) for name, xy in labels))
         patches = self._layers.get(key)
         if patches is None:
             patches = self._still(markers, scale, scale_corner, below, colour_bars,
-                                  legend or (), pad)
+                                  legend or (), pad, labels)
             if len(self._layers) >= LAYERS_KEPT:
                 self._layers.pop(next(iter(self._layers)))
             self._layers[key] = patches
@@ -112,12 +115,18 @@ class Overlay:
         return (box[1], box[0], np.asarray(layer).astype(np.float32) / 255.0), y1 + pad
 
     # ---------------------------------------------------------------- what stands still
-    def _still(self, markers, scale, corner, below, colour_bars, legend, pad):
+    def _still(self, markers, scale, corner, below, colour_bars, legend, pad, labels=()):
         """The still layer's patches: (row, column, RGBA floats) of each thing drawn."""
         layer = Image.new("RGBA", (self.width, self.height), (0, 0, 0, 0))
-        d, boxes, labels = ImageDraw.Draw(layer), [], []
+        d, boxes, names = ImageDraw.Draw(layer), [], []
         for name, pts in markers:
-            boxes.append(self._marker(d, name, np.asarray(pts, dtype=float), pad, labels))
+            boxes.append(self._marker(d, name, np.asarray(pts, dtype=float), pad, names))
+        for name, (x, y) in labels:
+            at = (x, y - pad // 2)
+            bbox = d.textbbox(at, name, font=self.font, anchor="md")
+            if 0 <= bbox[0] and bbox[2] <= self.width and 0 <= bbox[1]:
+                boxes.append(self._card(d, bbox, pad // 3))
+                d.text(at, name, fill=_rgb255(TEXT), font=self.font, anchor="md")
         if scale:
             boxes.append(self._scale_bar(d, scale, pad, corner, below))
         top = pad

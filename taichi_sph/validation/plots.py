@@ -330,38 +330,61 @@ INTERFACE_NAMES = {"z1": "free surface z1", "z2": "water–sediment z2",
 def plot_interfaces(path: str | pathlib.Path, runs: Mapping[str, Mapping[float, Mapping]],
                     title: str, x_range: tuple[float, float] | None = None,
                     references: Sequence[tuple[float, str, str, Series]] = ()) -> pathlib.Path:
-    """The three interfaces of the paper's figure 10 at each time, one panel per time, every
-    run overlaid (``runs``: label → {time: {"x", "z1", "z2", "z3"}}; a run's line style tells
-    it apart, the colour the interface, as the paper draws them), and measured profiles as
+    """The three interfaces of the paper's figure 10 at each time, a row per time, every run
+    overlaid (``runs``: label → {time: {"x", "z1", "z2", "z3"}}; a run's line style tells it
+    apart, the colour the interface, as the paper draws them), and measured profiles as
     markers in their interface's colour (``references``: (time, interface, label, (x, y))).
-    Returns the PNG path."""
+    Each row has the whole depth at the left and, at the right, the bed zoomed to z2 and z3
+    (millimetres apart, flat lines on the whole depth's axis); the legend sits under the
+    panels, off the curves. Returns the PNG path."""
     times = sorted({t for profiles in runs.values() for t in profiles})
-    fig = Figure(figsize=(10.0, 2.2 * len(times) + 0.6))
+    fig = Figure(figsize=(12.0, 2.4 * len(times) + 1.2))
     FigureCanvasAgg(fig)
     styles = ["-", "--", ":", "-."]
+    handles = {}
     for k, t in enumerate(times):
-        ax = fig.add_subplot(len(times), 1, k + 1)
-        ax.set_title(f"{title}: t = {t:g} s", fontsize="medium")
-        ax.set_ylabel("z [m]")
-        ax.grid(True, alpha=0.3)
+        whole = fig.add_subplot(len(times), 2, 2 * k + 1)
+        bed = fig.add_subplot(len(times), 2, 2 * k + 2)
+        whole.set_title(f"{title}: t = {t:g} s", fontsize="medium")
+        bed.set_title(f"the bed, z2 and z3: t = {t:g} s", fontsize="medium")
+        low, high = np.inf, -np.inf
         for (label, profiles), style in zip(runs.items(), styles * len(runs)):
             prof = profiles.get(t)
             if prof is None:
                 continue
             for z in ("z1", "z2", "z3"):
-                ax.plot(prof["x"], prof[z], style, color=INTERFACE_COLOURS[z], linewidth=1.0,
-                        label=f"{INTERFACE_NAMES[z]}, {label}")
+                name = f"{INTERFACE_NAMES[z]}, {label}"
+                line, = whole.plot(prof["x"], prof[z], style, color=INTERFACE_COLOURS[z],
+                                   linewidth=1.0, label=name)
+                handles.setdefault(name, line)
+                if z != "z1":
+                    bed.plot(prof["x"], prof[z], style, color=INTERFACE_COLOURS[z],
+                             linewidth=1.2)
+                    finite = np.asarray(prof[z], float)
+                    finite = finite[np.isfinite(finite)]
+                    if finite.size:
+                        low, high = min(low, finite.min()), max(high, finite.max())
         for t_ref, z, label, (xr, yr) in references:
             if abs(t_ref - t) < 1e-9:
-                ax.plot(xr, yr, "o", ms=3, mfc="none", color=INTERFACE_COLOURS[z],
-                        label=f"{INTERFACE_NAMES[z]}, {label}")
-        if x_range is not None:
-            ax.set_xlim(*x_range)
-        if k == 0:
-            ax.legend(fontsize="x-small", ncol=3, loc="upper right")
-    ax.set_xlabel("x [m]")
-    fig.tight_layout()
-    return _save(fig, path)
+                name = f"{INTERFACE_NAMES[z]}, {label}"
+                mark, = whole.plot(xr, yr, "o", ms=3, mfc="none", color=INTERFACE_COLOURS[z],
+                                   label=name)
+                handles.setdefault(name, mark)
+                if z != "z1":
+                    bed.plot(xr, yr, "o", ms=3, mfc="none", color=INTERFACE_COLOURS[z])
+        if np.isfinite(low):
+            margin = max(0.25 * (high - low), 0.005)
+            bed.set_ylim(low - margin, high + margin)
+        for ax in (whole, bed):
+            ax.set_ylabel("z [m]")
+            ax.grid(True, alpha=0.3)
+            if x_range is not None:
+                ax.set_xlim(*x_range)
+    whole.set_xlabel("x [m]")
+    bed.set_xlabel("x [m]")
+    fig.legend(list(handles.values()), list(handles), loc="lower center",
+               ncol=min(3, max(len(handles), 1)), fontsize="small", frameon=False)
+    return _save(fig, path, rect=(0.0, 0.55 / (2.4 * len(times) + 1.2), 1.0, 1.0))  # legend
 
 
 def plot_darcy(path: str | pathlib.Path, t: ArrayLike, pore_velocity: ArrayLike,

@@ -286,3 +286,45 @@ def test_a_field_of_both_phases_gives_each_phase_its_own_map_range_and_bar():
     # the two bars' copper ramp is drawn under the viridis one
     ramp = np.abs(bars.astype(float) - 255 * lut_s[128]).max(axis=2) < 4
     assert ramp[:, 300:].any()
+
+
+def test_the_bed_view_frames_the_erodible_layer_at_lecture_size():
+    """render.view = "bed" on the erodible dam break: 30 Δx of the bed's top, a quarter of
+    its width upstream of the gate, so a layer one particle deep (a disc's diameter) is at
+    least 40 px high at 1920 × 1080; a named view needs soil, a box is taken as it is."""
+    from render_scene import ROOT, scene
+    from taichi_sph.config import load_config
+    from taichi_sph.render.frame import BED_VIEW_DX, FrameRenderer, bed_view
+    cfg = load_config(ROOT / "configs" / "erodible_dam_break.toml",
+                      ['render.view="bed"', "render.width=1920", "render.height=1080",
+                       'render.backend="headless"'])
+    (x0, y0), (x1, y1) = bed_view(cfg)
+    dx = cfg.numerics.dx
+    assert y1 - y0 == pytest.approx(BED_VIEW_DX * dx)
+    assert x1 - x0 == pytest.approx((y1 - y0) * 16 / 9)
+    assert x0 == pytest.approx(3.0 - 0.25 * (x1 - x0)) and y0 < 0.1 < y1
+    snap, walls, _ = scene()
+    r = FrameRenderer(cfg, walls, snap, log=lambda *_: None)
+    assert (r.view.width, r.view.height) == (1920, 1080)
+    assert 2 * r.radius_px >= 40
+    assert r.overlay.size >= 24                      # lecture text
+
+
+def test_a_named_wall_is_labelled_above_it():
+    """The lifted gate's name is written centred above its top, on a card."""
+    from render_scene import ROOT, scene
+    from taichi_sph.config import load_config
+    from taichi_sph.render.frame import FrameRenderer
+    cfg = load_config(ROOT / "configs" / "erodible_dam_break_lifted_gate.toml",
+                      ["render.width=800", 'render.backend="headless"', "render.clock=false",
+                       "render.view=[2.5, 0.0, 3.5, 0.7]"])
+    snap, walls, _ = scene()
+    r = FrameRenderer(cfg, walls, snap, log=lambda *_: None)
+    (name, (x, y)), = r.labels
+    assert name == "gate"
+    blank = np.full((r.view.height, r.view.width, 3), 255, np.uint8)
+    with_label = r.overlay.draw(blank, [], None, labels=r.labels)
+    without = r.overlay.draw(blank, [], None)
+    dark = np.all(with_label < 100, axis=2) & ~np.all(without < 100, axis=2)
+    rows, cols = np.nonzero(dark)
+    assert rows.size > 20 and rows.max() < y and abs(cols.mean() - x) < 10
