@@ -60,3 +60,25 @@ def test_a_measure_the_run_could_not_take_is_named_with_why():
     assert "t = 0.25 s: water front" in text
     assert "not measured: interfaces.0.5 (the run's last frame is at 0.3 s)" in text
     assert "pore velocity" not in text
+
+
+def test_every_shipped_case_has_a_lecture_still_in_docs():
+    """docs/stills/ holds a 1920 × 1080 PNG of every shipped config (scripts/make_stills.py),
+    named in its index, and each config's bed view (where it has an erodible bed) too."""
+    import sys
+    from pathlib import Path
+    from PIL import Image
+    root = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "scripts"))
+    from make_stills import HEIGHT, STILLS, WIDTH
+    shipped = {str(p.relative_to(CONFIGS)) for p in CONFIGS.rglob("*.toml")}
+    assert {s.config for s in STILLS} == shipped
+    index = (root / "docs" / "stills" / "README.md").read_text()
+    for s in STILLS:
+        png = root / "docs" / "stills" / f"{s.name}.png"
+        assert f"[{s.name}]({s.name}.png)" in index
+        assert Image.open(png).size == (WIDTH, HEIGHT), png
+    beds = [line for line in index.splitlines() if "| bed |" in line]
+    assert len(beds) == 2 and all(int(line.rstrip(" |").split("|")[-1]) >= 40 for line in beds)
+    assert all(int(line.split("|")[7]) >= 24 for line in index.splitlines()
+               if line.startswith("| [")), "text under 24 px"
