@@ -105,7 +105,6 @@ def draw(still: Still, runs: Path, out: Path) -> dict:
     """The still's PNG at WIDTH × HEIGHT from the frame of its run nearest its time; returns
     what the index says of it (and the sizes the acceptance reads: text, erodible layer)."""
     sys.path.insert(0, str(ROOT))
-    import numpy as np
     from taichi_sph.config import load_config
     from taichi_sph.io.run_folder import frame_files
     from taichi_sph.render import FrameRenderer, save_png

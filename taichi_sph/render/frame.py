@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.schema import RenderConfig, SceneConfig
+from ..config.schema import SceneConfig
 from ..validation.interfaces import STACK_GAP
 from ..validation.plots import PLASTIC_STRAIN_FLOOR
 from ..validation.interfaces import interfaces as extract_interfaces

@@ -42,14 +42,20 @@ def test_headless_draws_each_phase_where_its_particles_are():
     _assert_phases_where_particles_are(image, renderer.view, parts, walls, tol=1)
 
 
-def test_ggui_off_screen_draws_each_phase_where_its_particles_are(tmp_path):
+def _in_ggui(script: str, out: Path) -> str:
+    """Run one of the tests' scripts with the GGUI back-end in a fresh process (a window per
+    process), writing ``out``; returns what it printed."""
     ok, reason = ggui_status()
     assert ok, f"GGUI off-screen must work here (scripts/setup.sh installs lavapipe): {reason}"
-    out = tmp_path / "ggui.npy"
-    run = subprocess.run([sys.executable, str(HERE / "render_scene.py"), "ggui", str(out)],
+    run = subprocess.run([sys.executable, str(HERE / script), "ggui", str(out)],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
-    assert run.stdout.strip().splitlines()[-1] == "ggui"
+    return run.stdout
+
+
+def test_ggui_off_screen_draws_each_phase_where_its_particles_are(tmp_path):
+    out = tmp_path / "ggui.npy"
+    assert _in_ggui("render_scene.py", out).strip().splitlines()[-1] == "ggui"
     image = np.load(out)
     _, renderer, parts, walls = render("headless")        # the same view, for the positions
     _assert_phases_where_particles_are(image, renderer.view, parts, walls, tol=40)
@@ -233,12 +239,8 @@ def test_a_still_lattice_shows_no_moire_headless():
 
 
 def test_a_still_lattice_shows_no_moire_in_ggui(tmp_path):
-    ok, reason = ggui_status()
-    assert ok, f"GGUI off-screen must work here (scripts/setup.sh installs lavapipe): {reason}"
     out = tmp_path / "moire.json"
-    run = subprocess.run([sys.executable, str(HERE / "moire_lattice.py"), "ggui", str(out)],
-                         capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr[-2000:]
+    _in_ggui("moire_lattice.py", out)
     rows = json.loads(out.read_text())["rows"]
     assert {row["backend"] for row in rows} == {"ggui"}
     _assert_no_moire(rows)
