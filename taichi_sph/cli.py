@@ -32,6 +32,30 @@ def _stopped(what: str, err: BaseException) -> None:
           file=sys.stderr)
 
 
+def _sweep_parser(sub, scene_args) -> None:
+    """The sweep command's arguments."""
+    sp = sub.add_parser("sweep", help="run a config over values of its keys, a run per "
+                                      "process (or on a Dask cluster): a table and figures")
+    scene_args(sp)
+    sp.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                    help="a key and its values (TOML, comma-separated); several --vary make "
+                         "their product")
+    sp.add_argument("--zip", action="store_true",
+                    help="pair the --vary lists value by value instead of their product")
+    sp.add_argument("--out", required=True, help="the sweep's folder: a run folder per run, "
+                    "sweep.csv, sweep.md, figures; the same sweep again runs what is missing")
+    sp.add_argument("--metrics", action="append", default=[], metavar="KEY",
+                    help="a metrics.json key (dotted) or prefix for the table (default: every "
+                         "error and RMSE)")
+    sp.add_argument("--workers", type=int, default=0,
+                    help="runs at once (default: one per core)")
+    sp.add_argument("--threads", type=int, default=0,
+                    help="Taichi threads of each run (default: the cores shared out)")
+    sp.add_argument("--scheduler", metavar="local-cluster|tcp://HOST:PORT",
+                    help="run on Dask's distributed: a LocalCluster of --workers, or the "
+                         "scheduler at that address (default: a local pool of processes)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="taichi-sph",
@@ -95,6 +119,7 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key (as for run)")
     run_args(sp)
+    _sweep_parser(sub, scene_args)
     sp = sub.add_parser("keys", help="list the config keys (name, type, default, meaning)")
     sp.add_argument("prefix", nargs="?", default="",
                     help="only the keys starting with this (e.g. numerics. or materials.soil)")
@@ -227,6 +252,28 @@ def main(argv: list[str] | None = None) -> int:
         return 141
 
 
+def _sweep(args) -> int:
+    """taichi-sph sweep: every run's values checked first, then the runs, then the table."""
+    from .sweep import parse_vary, run_sweep
+    if args.workers < 0 or args.threads < 0:
+        print(f"taichi-sph: --workers {args.workers} --threads {args.threads}: expected "
+              "counts ≥ 0 (0: from the cores)", file=sys.stderr)
+        return EXIT_CONFIG
+    try:
+        varied = [parse_vary(text) for text in args.vary]
+        rows = run_sweep(args.config, varied, args.out, fixed=args.overrides, paired=args.zip,
+                         workers=args.workers, threads=args.threads,
+                         scheduler=args.scheduler, metrics=args.metrics,
+                         command="taichi-sph " + " ".join(sys.argv[1:]))
+    except ConfigError as err:
+        print(f"taichi-sph: {err}", file=sys.stderr)
+        return EXIT_CONFIG
+    failed = [r for r in rows if r["status"] not in ("completed", "unstable")]
+    for r in failed:
+        print(f"taichi-sph: {r['label']}: {r['status']} {r['message']}", file=sys.stderr)
+    return EXIT_FAILED if failed else 0
+
+
 def _keys(prefix: str) -> int:
     """taichi-sph keys: the config keys starting with ``prefix``, from the schema."""
     from .config import reference
@@ -242,6 +289,8 @@ def _keys(prefix: str) -> int:
 def _command(args) -> int:
     if args.command == "keys":
         return _keys(args.prefix)
+    if args.command == "sweep":
+        return _sweep(args)
     try:
         if args.command == "render":
             return _render(args)

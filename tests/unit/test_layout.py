@@ -84,9 +84,12 @@ def test_the_solver_passes_are_found():
 # the solver's core and physics import nothing of the package above them, so every layer
 # may use them. validation sits below the driver, which evaluates a finished run; render
 # above it, since the sandbox steps a simulation; the driver is handed the live video
-# (``run_case(video=render.LiveVideo)``) instead of importing it.
+# (``run_case(video=render.LiveVideo)``) instead of importing it. The sweep runs whole runs
+# in processes of their own (taichi-sph validate): it reads configs and writes files only,
+# and the benchmarks use its runner.
 LAYERS = {"io": 0, "core": 0, "physics": 1, "config": 1, "scene": 2, "solver": 3,
-          "diagnostics": 3, "validation": 4, "driver": 5, "render": 6, "bench": 7, "cli": 7,
+          "diagnostics": 3, "validation": 4, "driver": 5, "render": 6, "sweep": 6,
+          "bench": 7, "cli": 7,
           "api": 7, "__main__": 7, "__init__": 7}
 
 
