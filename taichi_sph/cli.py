@@ -109,6 +109,9 @@ def _parser() -> argparse.ArgumentParser:
     sp.add_argument("--gui-frames", type=int, default=0,
                     help="close the sandbox after this many frames (0: when closed)")
     sp.add_argument("--screenshot", help="save the sandbox's last frame as this PNG")
+    sp.add_argument("--resume", action="store_true",
+                    help="CONFIG is a run folder with a checkpoint: go on from it (to its "
+                         "end time, or --set run.end_time=...), appending to its outputs")
     sp = sub.add_parser("check", help="print counts, h, c0, dt limits and passes; no Taichi")
     scene_args(sp)
     sp.add_argument("--json", action="store_true", help="print as JSON")
@@ -252,6 +255,25 @@ def main(argv: list[str] | None = None) -> int:
         return 141
 
 
+def _resume(args) -> int:
+    """taichi-sph run --resume RUN: the run folder's own config (run.* keys may be set: its
+    end time, its checkpoints, its threads), then the run from its checkpoint."""
+    run_dir = Path(args.config)
+    if not (run_dir / "config.toml").is_file():
+        print(f"taichi-sph: --resume {run_dir}: not a run folder (it has no config.toml)",
+              file=sys.stderr)
+        return EXIT_CONFIG
+    bad = [o for o in args.overrides if not o.strip().startswith("run.")]
+    if bad or args.video or args.gui or args.out:
+        what = (f"--set {bad[0]!r}: a resumed run takes run.* keys only (the scene is the "
+                "checkpoint's)" if bad else "--out, --video and --gui do not go with --resume "
+                "(the run goes on in its folder; taichi-sph render RUN draws the whole run)")
+        print(f"taichi-sph: {what}", file=sys.stderr)
+        return EXIT_CONFIG
+    cfg = load_config(run_dir / "config.toml", args.overrides, written=True)
+    return _execute(args, cfg, run_dir, resume=True)
+
+
 def _sweep(args) -> int:
     """taichi-sph sweep: every run's values checked first, then the runs, then the table."""
     from .sweep import parse_vary, run_sweep
@@ -299,6 +321,8 @@ def _command(args) -> int:
         values = _render_values(args)
         if getattr(args, "arch", None):       # --arch is run.arch, checked like the file
             values["run.arch"] = args.arch
+        if getattr(args, "resume", False):
+            return _resume(args)
         cfg = load_config(args.config, args.overrides, values)
         from .driver import describe
         info = describe(cfg, source=Path(args.config).name)[0]   # the scene's counts too
@@ -317,13 +341,20 @@ def _command(args) -> int:
         from .render.sandbox import run_sandbox
         return run_sandbox(cfg, max_frames=args.gui_frames, screenshot=args.screenshot)
     out = Path(args.out) if args.out else _default_out(cfg)
-    from .io.run_folder import RunFolderError, refusal
+    from .io.run_folder import refusal
     refused = refusal(out, args.overwrite)        # before Taichi is even imported
     if refused is not None:
         print(f"taichi-sph: run folder {refused}", file=sys.stderr)
         return EXIT_CONFIG
+    return _execute(args, cfg, out)
+
+
+def _execute(args, cfg, out: Path, resume: bool = False) -> int:
+    """The run (fresh, or ``resume``d from its folder's checkpoint), its one line, its
+    validation; each way it can stop, its message and exit code."""
     from .core.backend import BackendError
-    from .driver import Terminated, run_case
+    from .io.run_folder import RunFolderError
+    from .driver import CannotResume, Terminated, run_case
     from .solver.simulation import InstabilityError
     try:
         video = None
@@ -331,9 +362,13 @@ def _command(args) -> int:
             from .render import LiveVideo
             video = LiveVideo
         result = run_case(cfg, out, progress=not args.quiet, video=video,
-                          overwrite=args.overwrite)
+                          overwrite=args.overwrite, resume=resume)
     except (BackendError, ConfigError) as err:
         print(f"taichi-sph: {err}", file=sys.stderr)
+        return EXIT_CONFIG
+    except CannotResume as err:
+        print(f"taichi-sph: cannot resume {out}: {err} (the folder is as it was)",
+              file=sys.stderr)
         return EXIT_CONFIG
     except RunFolderError as err:
         if not hasattr(err, "kept"):            # the folder itself was refused

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -68,23 +66,22 @@ def folder_name(text: str) -> str:
 def run_process(config: str | Path, overrides: list[str], out: Path,
                 timeout: float | None = None) -> tuple[dict, float, str]:
     """``taichi-sph run CONFIG --set ... --out OUT --quiet`` in a child process, so that its
-    compile time and peak memory are its own; returns its summary.json, the child's wall
-    time and its output (also kept as OUT/run.log). A run that goes unstable has a summary
-    too; a child that writes none (a crash, a bad config) is an error with its output.
-    ``timeout``: seconds before the child is killed (subprocess.TimeoutExpired)."""
-    cmd = [sys.executable, "-m", "taichi_sph", "run", str(config), "--out", str(out), "--quiet",
-           "--overwrite"]
-    for o in overrides:
-        cmd += ["--set", o]
+    compile time and peak memory are its own (the sweep's runner, ``sweep.pool.run_child``);
+    returns its summary.json, the child's wall time and its output (kept as OUT/run.log). A
+    run that goes unstable has a summary too; a child that writes none (a crash, a bad
+    config) is an error with its output. ``timeout``: seconds before the child is killed
+    (subprocess.TimeoutExpired)."""
+    from ..sweep.pool import run_child
     (out / "summary.json").unlink(missing_ok=True)       # never read a stale one back
-    start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
-    wall = time.perf_counter() - start
-    log = proc.stdout + proc.stderr
+    log_path = out.parent / f".{out.name}.log"            # run's folder is emptied first
+    code, wall = run_child("run", config, overrides, out, log=log_path, timeout=timeout,
+                           cwd=ROOT)
+    log = log_path.read_text()
     out.mkdir(parents=True, exist_ok=True)
     (out / "run.log").write_text(log)
+    log_path.unlink(missing_ok=True)
     if not (out / "summary.json").exists():
-        raise RuntimeError(f"{config} {overrides}: no summary.json (exit {proc.returncode})\n"
+        raise RuntimeError(f"{config} {overrides}: no summary.json (exit {code})\n"
                            f"{log[-2000:]}")
     return json.loads((out / "summary.json").read_text()), wall, log
 

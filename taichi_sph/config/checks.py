@@ -47,6 +47,9 @@ def _check_run_and_numerics(cfg: SceneConfig, source) -> None:
     require(r.max_energy_rise >= 0, "run.max_energy_rise", r.max_energy_rise,
             "a fraction of the initial energy ≥ 0 (0: no check)", source)
     require(r.cpu_threads >= 0, "run.cpu_threads", r.cpu_threads, "an integer ≥ 0", source)
+    require(r.checkpoint_interval >= 0, "run.checkpoint_interval", r.checkpoint_interval,
+            "a time interval ≥ 0 in s (0: a checkpoint only when the run stops or ends)",
+            source)
     require(r.max_memory_GiB >= 0, "run.max_memory_GiB", r.max_memory_GiB,
             "a memory in GiB ≥ 0 (0: 80% of this machine's)", source)
     require(not (r.arch == "vulkan" and r.precision == "f64"), "run.precision", r.precision,

@@ -40,6 +40,11 @@ class RunConfig:
     series_interval: float = doc(
         "simulated time between rows of series.csv (energy, front, max speed), s", 0.005)
     probe_interval: float = doc("simulated time between probe samples, s; 0 samples every step", 0.0)
+    checkpoint_interval: float = doc(
+        "simulated time between checkpoints, s: the whole state (both phases, walls and a "
+        "gate, inflows, time, step, the outputs' clocks) in RUN/checkpoint.npz, written then "
+        "renamed, and at the run's end; taichi-sph run --resume RUN continues from it. 0 "
+        "writes one only when the run is stopped (Ctrl-C, SIGTERM, SIGHUP)", 0.0)
     arch: Arch = doc("Taichi backend: cpu, cuda, vulkan or auto (GPU if present)", "cpu")
     precision: Precision = doc("floating point precision of the fields: f32 or f64", "f32")
     max_steps: int = doc("stop after this many steps even before end_time; 0 = no limit", 0)

@@ -65,22 +65,30 @@ def describe(cfg: SceneConfig, source: str | None = None):
 
 def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
              kernel_profiler: bool = False, evaluate: bool = True,
-             video=None, overwrite: bool = False) -> RunResult:
+             video=None, overwrite: bool = False, resume: bool = False) -> RunResult:
     """Run ``cfg`` to its end time, writing the run folder ``out_dir`` (which must be new or
     empty; ``overwrite``: a run's folder is emptied first); with ``video``, the maker of a
     live video (``taichi_sph.render.LiveVideo``), also its MP4 (``cfg.render``), drawn as it
-    runs. Without it nothing of the renderer is imported or run. A run that stops early writes its summary and raises the cause, with
-    ``run_dir`` and ``kept`` (what the folder holds, in words) set on it."""
+    runs. Without it nothing of the renderer is imported or run. A run that stops early
+    writes its summary and raises the cause, with ``run_dir`` and ``kept`` (what the folder
+    holds, in words) set on it. ``resume``: ``out_dir`` is a run's folder with a checkpoint
+    (driver.checkpoint), and the run goes on from it to ``cfg``'s end time, appending to
+    its outputs."""
     from ..core.backend import init_taichi  # taichi is imported only when a run starts
 
     info, scene, plan = describe(cfg)
-    refused = refusal(out_dir, overwrite)      # before Taichi starts: a refusal is quick
-    if refused is not None:
-        raise refused
+    checkpoint = None
+    if resume:
+        from . import checkpoint as checkpoints
+        checkpoint = checkpoints.read(out_dir)       # before Taichi starts: a refusal is quick
+    else:
+        refused = refusal(out_dir, overwrite)
+        if refused is not None:
+            raise refused
     backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
                           kernel_profiler=kernel_profiler)   # a refused backend leaves no folder
-    folder = RunFolder(prepare(out_dir, overwrite))
-    state = _RunState()
+    folder = RunFolder(out_dir if resume else prepare(out_dir, overwrite))
+    state = _RunState(checkpoint=checkpoint)
     try:
         summary = _run(cfg, info, scene, plan, backend, folder, state, progress=progress,
                        kernel_profiler=kernel_profiler, evaluate=evaluate, video=video)
@@ -94,6 +102,7 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
 @dataclass
 class _RunState:
     summary_written: bool = False
+    checkpoint: tuple | None = None        # a resumed run's (host state, arrays)
 
 
 def _stop_status(err: BaseException) -> str:
@@ -123,20 +132,33 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
     status, message, failure = "completed", "", None
     sim = recorder = bar = None
     video_info = None
+    resumed = state.checkpoint
+    if resumed is not None:          # the checkpoint into its scene, before a file changes
+        sim = _restored(scene, plan, backend, cfg, resumed, folder)
+        run.resumed_from = {"time_s": sim.time, "step": sim.steps}
     try:
         folder.write_config(config_to_dict(cfg))
-        folder.write_json("run.json", run_info)
-        if scene.wall_x.shape[0]:
-            folder.write_walls(scene.wall_x)
-        sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"],
-                         probes_every_step=cfg.run.probe_interval <= 0)
+        if resumed is None:
+            folder.write_json("run.json", run_info)
+            if scene.wall_x.shape[0]:
+                folder.write_walls(scene.wall_x)
+            sim = Simulation(scene, plan, real=backend["real"],
+                             deterministic=backend["deterministic"],
+                             probes_every_step=cfg.run.probe_interval <= 0)
+        else:
+            folder.resume(resumed[0]["folder"])
         bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
-        recorder = Recorder(cfg, plan, sim, folder, phases, video=video, log=bar.message)
+        recorder = Recorder(cfg, plan, sim, folder, phases, video=video, log=bar.message,
+                            resume=resumed[0]["recorder"] if resumed is not None else None)
         status = _step_loop(cfg, plan, sim, recorder, bar, run)
     except (InstabilityError, KeyboardInterrupt, RunFolderError) as err:
         run.stopped(sim, recorder)
         status = _stop_status(err)
         message, failure = str(err) or "interrupted by the user", err
+        if recorder is not None and status in ("interrupted", "terminated"):
+            with contextlib.suppress(RunFolderError):    # where a resumed run goes on from
+                sim.sync()
+                recorder.checkpoint()
         if sim is not None and status != "failed":   # the last state, unless writing failed
             with contextlib.suppress(RunFolderError):
                 # the summary first: a large scene's last frame takes a while to write, and
@@ -165,6 +187,25 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
                    kernel_profiler=kernel_profiler, evaluate=evaluate)
 
 
+class CannotResume(ValueError):
+    """A checkpoint that does not fit the run folder's scene: nothing of the folder is
+    touched."""
+
+
+def _restored(scene, plan, backend, cfg, resumed, folder):
+    """The simulation of ``scene`` in the state of the checkpoint ``resumed``."""
+    from ..solver.simulation import Simulation
+    from . import checkpoint
+    sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"],
+                     probes_every_step=cfg.run.probe_interval <= 0)
+    host, arrays = resumed
+    try:
+        checkpoint.restore(sim, host, arrays, folder.path / checkpoint.NAME)
+    except RunFolderError as err:
+        raise CannotResume(str(err)) from None
+    return sim
+
+
 class _Timing:
     """The run's clocks: the compile (the first step, with every kernel's compile), the
     stepping loop (its outputs included, the video's drawing not), and the particle-steps
@@ -177,10 +218,13 @@ class _Timing:
         self.drawn_before = 0.0
         self.steps_timed = 0
         self.first_step_particles = 0.0     # the compile step's share of sim.particle_steps
+        self.resumed_from = None            # a resumed run: the checkpoint's time and step
+        self.steps_before = 0               # the steps made before this process's first
 
     def compiled(self, sim, recorder) -> None:
         self.compile_s = time.perf_counter() - self.start - recorder.drawing_s
         self.first_step_particles = sim.particle_steps
+        self.steps_before = sim.steps
         self.loop_start = time.perf_counter()
         self.drawn_before = recorder.drawing_s
 
@@ -190,7 +234,8 @@ class _Timing:
 
     def stopped(self, sim, recorder) -> None:
         self.run_s = self.loop_time(recorder) if self.compile_s else 0.0
-        self.steps_timed = max(sim.steps - 1, 0) if sim is not None else 0
+        self.steps_timed = max(sim.steps - max(self.steps_before, 1), 0) \
+            if sim is not None else 0
 
 
 def _step_loop(cfg, plan, sim, recorder: Recorder, bar, run: _Timing) -> str:
@@ -212,7 +257,7 @@ def _step_loop(cfg, plan, sim, recorder: Recorder, bar, run: _Timing) -> str:
         # on the device until the next output is due (or the end, or the step cap), one
         # step at least
         sim.advance(recorder.bound(end), max_steps)
-        run.steps_timed = sim.steps - 1
+        run.steps_timed = sim.steps - run.steps_before
         recorder.record()
         bar.update(sim.time, sim.steps, run.loop_time(recorder),
                    sim.particle_steps - run.first_step_particles if varying else None)
@@ -246,6 +291,8 @@ def _summary(cfg, scene, plan, sim, recorder, run: _Timing, backend, folder, sta
         "taichi_version": backend["taichi_version"],
         "peak_memory_MiB": _peak_memory_mib(), "metrics": {},
     }
+    if run.resumed_from is not None:       # this process's times and rate are its own part
+        summary["resumed_from"] = run.resumed_from
     if isinstance(failure, InstabilityError):   # where, when and why, for a script to read
         summary["instability"] = {
             "step": failure.step, "time_s": failure.time, "phase": failure.phase,

@@ -110,14 +110,17 @@ class Recorder:
     folder, the ghosts and a log; None for none)."""
 
     def __init__(self, cfg: SceneConfig, plan, sim, folder, phases: list[str], *, video=None,
-                 log=print):
+                 log=print, resume: dict | None = None):
+        """``resume``: a checkpoint's recorder state (``state``): the CSVs appended to from
+        where it stood, the clocks as they were."""
         self.cfg, self.plan, self.sim, self.folder, self.phases = cfg, plan, sim, folder, phases
         run = cfg.run
-        self.probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes]) \
-            if plan.has_probes else None
+        at = (resume or {}).get("csv", {})
+        self.probes = folder.csv("probes.csv", ["time_s"] + [p.column for p in cfg.probes],
+                                 at.get("probes")) if plan.has_probes else None
         # with inflows or outflow the counts change: injected (water), removed (per phase)
         self.series = folder.csv("series.csv", [*SERIES_COLUMNS, *[f"n_{p}" for p in phases],
-                                                *sim.counters()])
+                                                *sim.counters()], at.get("series"))
         self.frame_clock = Every(run.output_interval) if run.output_interval > 0 else None
         self.series_clock, self.probe_clock = Every(run.series_interval), Every(run.probe_interval)
         # the clocks the host keeps: probes at every step are sampled inside the step
@@ -129,6 +132,30 @@ class Recorder:
             self.video_clock = Every(self.video.interval)
             self.clocks.append(self.video_clock)
         self.runaway = Runaway(cfg, sim)
+        self.checkpoint_clock = Every(run.checkpoint_interval) \
+            if run.checkpoint_interval > 0 else None
+        if self.checkpoint_clock is not None:
+            self.clocks.append(self.checkpoint_clock)
+        if resume is not None:
+            self._resume(resume)
+
+    CLOCKS = ("frame_clock", "series_clock", "probe_clock", "checkpoint_clock")
+
+    def state(self) -> dict:
+        """What a checkpoint keeps of the outputs: each clock, the runaway check's start,
+        the CSVs' lengths."""
+        return {"clocks": {name: [getattr(self, name).next_time, getattr(self, name).fired_at]
+                           for name in self.CLOCKS if getattr(self, name) is not None},
+                "runaway_start": self.runaway.start,
+                "csv": {"series": self.series.length,
+                        "probes": self.probes.length if self.probes is not None else None}}
+
+    def _resume(self, state: dict) -> None:
+        for name, (next_time, fired_at) in state["clocks"].items():
+            clock = getattr(self, name, None)
+            if clock is not None:
+                clock.next_time, clock.fired_at = next_time, fired_at
+        self.runaway.start = state["runaway_start"]
 
     @property
     def drawing_s(self) -> float:
@@ -161,6 +188,13 @@ class Recorder:
                 self.video.add(t, phase, arrays)
             if want_frame:
                 self.folder.write_frame(t, phase, arrays)
+        if self.checkpoint_clock is not None and self.checkpoint_clock.due(t, force=final):
+            self.checkpoint()
+
+    def checkpoint(self):
+        """The whole state now into RUN/checkpoint.npz (driver.checkpoint)."""
+        from . import checkpoint
+        return checkpoint.write(self.sim, self, self.folder)
 
     def _series_row(self, t: float) -> None:
         """Summed on the device (solver/series.py): a few numbers read, not the state."""

@@ -11,6 +11,7 @@ Layout::
     RUN/walls.vtu, .npy  the ghost particles (they never move)
     RUN/<case>_<colour>.mp4, .png, .gif   the video, its last picture (run --video, render)
     RUN/frames/frame_NNNNN.npz and .vtu, RUN/frames.pvd (open it in ParaView)
+    RUN/checkpoint.npz   the whole state, for run --resume (driver/checkpoint.py)
 
 A folder holds one run: a non-empty ``--out`` is refused unless it is a run's folder and
 the caller asks to empty it (``overwrite``). Every whole file is written to a hidden
@@ -140,16 +141,29 @@ class CsvLog:
     of rows that cannot be written in full is cut back off (the file ends at its last whole
     row) and raises RunFolderError."""
 
-    def __init__(self, path: Path, columns: list[str]):
+    def __init__(self, path: Path, columns: list[str], at: int | None = None):
+        """A new file with its header, or (``at``: a length in bytes, a resumed run's) the
+        file as it was then, cut back to it, to append to."""
         self.path = path
         self.columns = columns
         try:
-            self._file = open(path, "w", newline="", encoding="utf-8")
+            if at is None:
+                self._file = open(path, "w", newline="", encoding="utf-8")
+            else:
+                self._file = open(path, "r+", newline="", encoding="utf-8")
+                self._file.truncate(at)
+                self._file.seek(at)
         except OSError as err:
             raise RunFolderError(path, _reason(err)) from None
         self._writer = csv.writer(self._file)
-        self._good = 0
-        self.write_rows([columns], numbers=False)
+        self._good = 0 if at is None else at
+        if at is None:
+            self.write_rows([columns], numbers=False)
+
+    @property
+    def length(self) -> int:
+        """The file's length in bytes up to its last whole row."""
+        return self._good
 
     def write(self, values) -> None:
         self.write_rows([values])
@@ -202,8 +216,25 @@ class RunFolder:
         write_json(path, data)
         return path
 
-    def csv(self, name: str, columns: list[str]) -> CsvLog:
-        return CsvLog(self.path / name, columns)
+    def csv(self, name: str, columns: list[str], at: int | None = None) -> CsvLog:
+        return CsvLog(self.path / name, columns, at)
+
+    def state(self) -> dict:
+        """Where the frames stand, for a checkpoint."""
+        return {"frame_count": self.frame_count,
+                "pvd": [[t, name] for t, name in self._pvd_entries]}
+
+    def resume(self, state: dict) -> None:
+        """The frames as a checkpoint left them: those written after it (and a stopped run's
+        last-state frames) removed, the index back to its entries."""
+        self.frame_count = int(state["frame_count"])
+        self._pvd_entries = [(float(t), str(name)) for t, name in state["pvd"]]
+        kept = {Path(name).stem for _, name in self._pvd_entries}
+        for path in sorted(self.frames_dir.glob("frame_*")):
+            if path.name.split(".")[0] not in kept:
+                path.unlink()
+        with atomic_write(self.path / "frames.pvd") as tmp:
+            write_pvd(tmp, self._pvd_entries)
 
     def write_walls(self, x: np.ndarray) -> None:
         with atomic_write(self.path / "walls.vtu") as tmp:

@@ -27,6 +27,7 @@ import numpy as np
 import taichi as ti
 
 from ..core.backend import FieldReader, Launcher, close_field_tree
+from ..core.deferral import held_stops
 from ..core.grid import Grid
 from ..core.kernels import SUPPORT
 from ..core.neighbours import Neighbourhood
@@ -267,19 +268,18 @@ class Simulation(ReadOut):
                                        "before stepping on")
                 batch = min(batch, PROBE_BLOCK - self.probe_rows)
             launch_step, launch_sample = self._launch_step, self._launch_sample
-            for _ in range(batch):
-                launch_step(until, cap, STEP)
-                if self.probes_every_step:       # a launch of its own (solver/probes.py)
-                    launch_sample()
-            if self.probes_every_step:
-                self.probe_rows += batch
-            status = self._status.read()
-            self.time = float(status[_COLUMN["time"]])
-            self.steps = int(status[_COLUMN["steps"]])
-            self.particle_steps = float(status[_COLUMN["particle_steps"]])
-            self.last_dt = float(status[_COLUMN["dt"]])
-            if self.lifted_walls:
-                self.gate_moved = True
+            done = 0
+            with held_stops() as stops:          # a stop ends the batch between two steps
+                for _ in range(batch):
+                    launch_step(until, cap, STEP)
+                    if self.probes_every_step:   # a launch of its own (solver/probes.py)
+                        launch_sample()
+                    done += 1
+                    if stops:
+                        break
+                if self.probes_every_step:
+                    self.probe_rows += done
+                status = self.sync()
             failure = int(status[_COLUMN["failure"]])
             if failure != NO_FAILURE:
                 self.failed_at = self.time
@@ -289,6 +289,18 @@ class Simulation(ReadOut):
             ahead = (math.ceil((until - self.time) / self.last_dt) if math.isfinite(until)
                      else MAX_BATCH)
             batch = max(1, min(ahead, cap - self.steps, MAX_BATCH))
+
+    def sync(self):
+        """The device's status row read into the host's time, steps, particle-steps and dt
+        (after a batch, or after a stop between two launches); returns the row."""
+        status = self._status.read()
+        self.time = float(status[_COLUMN["time"]])
+        self.steps = int(status[_COLUMN["steps"]])
+        self.particle_steps = float(status[_COLUMN["particle_steps"]])
+        self.last_dt = float(status[_COLUMN["dt"]])
+        if self.lifted_walls:
+            self.gate_moved = True
+        return status
 
     def _phase_sets(self) -> dict:
         return {"water": self.water.particles if self.water is not None else None,

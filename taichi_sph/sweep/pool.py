@@ -68,6 +68,33 @@ def _row(task: dict, summary: dict, metrics: dict, wall: float | None, out: Path
             "metrics": metrics, "run_dir": str(out), "skipped": skipped}
 
 
+def run_child(command: str, config: str | Path, overrides: Iterable[str], out: Path, *,
+              log: Path, timeout: float | None = None, cwd: Path | None = None) -> tuple[int, float]:
+    """``python -m taichi_sph COMMAND CONFIG --out OUT --quiet --overwrite --set ...`` in a
+    child process of its own (its compile time, threads and memory its own), its output into
+    ``log``; returns its exit code and wall time. The one runner of the package: the sweep's
+    runs and the benchmarks' rows (bench.harness.run_process) go through it. A sweep that is
+    stopped stops the children running (``_RUNNING``)."""
+    cmd = [sys.executable, "-m", "taichi_sph", command, str(config), "--out", str(out),
+           "--quiet", "--overwrite"]
+    for o in overrides:
+        cmd += ["--set", o]
+    log.parent.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    with open(log, "w") as fh:
+        child = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, text=True, cwd=cwd)
+        _RUNNING.add(child)
+        try:
+            returncode = child.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+            raise
+        finally:
+            _RUNNING.discard(child)
+    return returncode, time.perf_counter() - start
+
+
 def run_one(task: dict) -> dict:
     """One run: ``task`` holds its label, values, the config's TOML text (resolved, so that a
     worker on another machine needs no file of ours), the folder and the threads. Runs
@@ -81,17 +108,8 @@ def run_one(task: dict) -> dict:
     books(out, "").parent.mkdir(parents=True, exist_ok=True)
     config = books(out, ".toml")
     config.write_text(task["config_toml"])
-    cmd = [sys.executable, "-m", "taichi_sph", "validate", str(config), "--out", str(out),
-           "--quiet", "--overwrite", "--set", f"run.cpu_threads={task['threads']}"]
-    start = time.perf_counter()
-    with open(books(out, ".log"), "w") as log:
-        child = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
-        _RUNNING.add(child)
-        try:
-            returncode = child.wait(timeout=task.get("timeout"))
-        finally:
-            _RUNNING.discard(child)
-    wall = time.perf_counter() - start
+    returncode, wall = run_child("validate", config, [f"run.cpu_threads={task['threads']}"],
+                                 out, log=books(out, ".log"), timeout=task.get("timeout"))
     if returncode < 0 or returncode in (130, 143, 129):     # stopped by a signal: no record
         raise RuntimeError(f"{task['label']}: stopped (exit {returncode})")
     books(out, ".json").write_text(json.dumps({"task": ask, "wall_s": wall}))

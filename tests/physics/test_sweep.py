@@ -76,3 +76,14 @@ def test_a_sweep_killed_half_way_runs_only_what_is_missing_when_started_again(tm
     assert "delta=0.2: completed (done before)" not in log
     assert "1 done before" in log
     assert [r["status"] for r in _table(out)] == ["completed"] * 3
+
+
+def test_the_benchmarks_rows_run_through_the_sweeps_runner(tmp_path):
+    """bench.harness.run_process is sweep.pool.run_child: a run in a child process, its
+    summary read back and its output kept as run.log in the run folder."""
+    from taichi_sph.bench.harness import run_process
+    out = tmp_path / "row"
+    summary, wall, log = run_process(CONFIG, [t for t in TINY if t != "--set"], out)
+    assert summary["status"] == "completed" and wall > 0
+    assert (out / "run.log").read_text() == log and "completed" in log
+    assert not any(p.name.endswith(".log") for p in tmp_path.iterdir() if p.is_file())
