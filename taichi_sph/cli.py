@@ -255,20 +255,27 @@ def main(argv: list[str] | None = None) -> int:
         return 141
 
 
+def _folder_refusal(run_dir: Path, overrides: list[str], prefix: str, why: str) -> str | None:
+    """Why a command on the run folder ``run_dir`` with ``--set overrides`` is refused (not a
+    run's folder, or a key outside ``prefix``), or None."""
+    if not (run_dir / "config.toml").is_file():
+        return f"{run_dir} is not a run folder (it has no config.toml)"
+    bad = [o for o in overrides if not o.strip().startswith(prefix)]
+    return f"--set {bad[0]!r}: {why}" if bad else None
+
+
 def _resume(args) -> int:
     """taichi-sph run --resume RUN: the run folder's own config (run.* keys may be set: its
     end time, its checkpoints, its threads), then the run from its checkpoint."""
     run_dir = Path(args.config)
-    if not (run_dir / "config.toml").is_file():
-        print(f"taichi-sph: --resume {run_dir}: not a run folder (it has no config.toml)",
-              file=sys.stderr)
-        return EXIT_CONFIG
-    bad = [o for o in args.overrides if not o.strip().startswith("run.")]
-    if bad or args.video or args.gui or args.out:
-        what = (f"--set {bad[0]!r}: a resumed run takes run.* keys only (the scene is the "
-                "checkpoint's)" if bad else "--out, --video and --gui do not go with --resume "
-                "(the run goes on in its folder; taichi-sph render RUN draws the whole run)")
-        print(f"taichi-sph: {what}", file=sys.stderr)
+    refused = _folder_refusal(run_dir, args.overrides, "run.",
+                              "a resumed run takes run.* keys only (the scene is the "
+                              "checkpoint's)")
+    if refused is None and (args.video or args.gui or args.out):
+        refused = ("--out, --video and --gui do not go with --resume (the run goes on in its "
+                   "folder; taichi-sph render RUN draws the whole run)")
+    if refused:
+        print(f"taichi-sph: {refused}", file=sys.stderr)
         return EXIT_CONFIG
     cfg = load_config(run_dir / "config.toml", args.overrides, written=True)
     return _execute(args, cfg, run_dir, resume=True)
@@ -402,14 +409,10 @@ def _execute(args, cfg, out: Path, resume: bool = False) -> int:
 
 def _render(args) -> int:
     run_dir = Path(args.run_dir)
-    if not (run_dir / "config.toml").is_file():
-        print(f"taichi-sph: {run_dir} is not a run folder (it has no config.toml)",
-              file=sys.stderr)
-        return EXIT_CONFIG
-    bad = [o for o in args.overrides if not o.strip().startswith("render.")]
-    if bad:
-        print(f"taichi-sph: render --set takes render.* keys only, not {bad[0]!r}: the run "
-              "is already made", file=sys.stderr)
+    refused = _folder_refusal(run_dir, args.overrides, "render.",
+                              "render --set takes render.* keys only: the run is already made")
+    if refused:
+        print(f"taichi-sph: {refused}", file=sys.stderr)
         return EXIT_CONFIG
     cfg = load_config(run_dir / "config.toml", args.overrides, _render_values(args),
                       written=True)

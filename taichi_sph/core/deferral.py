@@ -22,7 +22,10 @@ def held_stops():
     if threading.current_thread() is not threading.main_thread():
         yield held
         return
-    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in STOPS}
+    # a stop ignored (a suite run in the background ignores SIGINT) stays ignored
+    held_ones = [s for s in STOPS if signal.getsignal(s) is not signal.SIG_IGN]
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum))
+                for s in held_ones}
     try:
         yield held
     finally:

@@ -3,11 +3,26 @@ phase's state in the scene's particle order. Simulation's read-out, apart from i
 import numpy as np
 
 from .probes import PROBE_BLOCK
+from .timestep import STATUS
+
+STATUS_COLUMN = {name: k for k, name in enumerate(STATUS)}     # a status row's columns
 
 
 class ReadOut:
     """Read-out methods of ``Simulation`` (its probes, phases, walls, counters and EOS
     constants ``_eos``)."""
+
+    def sync(self):
+        """The device's status row into the host's time, steps, particle-steps and dt (after
+        a batch, or a stop); returns the row."""
+        status = self._status.read()
+        self.time = float(status[STATUS_COLUMN["time"]])
+        self.steps = int(status[STATUS_COLUMN["steps"]])
+        self.particle_steps = float(status[STATUS_COLUMN["particle_steps"]])
+        self.last_dt = float(status[STATUS_COLUMN["dt"]])
+        if self.lifted_walls:
+            self.gate_moved = True
+        return status
 
     def sample_probes(self) -> bool:
         """Record the probe readings at the current time on the device; True when the

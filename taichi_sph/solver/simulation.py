@@ -37,10 +37,10 @@ from .coupling import InterfaceSums
 from .inflow import Inflows
 from .plan import Plan
 from .probes import PROBE_BLOCK, Probes
-from .readout import ReadOut
+from .readout import STATUS_COLUMN, ReadOut
 from .series import SeriesSums
 from .soil import SoilPhase
-from .timestep import STATUS, Clock
+from .timestep import Clock
 from .walls import GhostWalls
 from .water import WaterPhase
 from ..scene.build import Scene
@@ -54,7 +54,6 @@ MAX_BATCH = 1024       # steps launched before the status is read, at most
 STEP, SORT, GHOSTS = 0, 1, 2
 # the step's parts: one kernel holds them all, or (with soil) each its own (``_step``)
 WATER_RATES, SOIL_RATES, ADVANCE = 1, 2, 4
-_COLUMN = {name: k for k, name in enumerate(STATUS)}
 
 
 def _step_parts(plan: Plan) -> list[int]:
@@ -280,7 +279,7 @@ class Simulation(ReadOut):
                 if self.probes_every_step:
                     self.probe_rows += done
                 status = self.sync()
-            failure = int(status[_COLUMN["failure"]])
+            failure = int(status[STATUS_COLUMN["failure"]])
             if failure != NO_FAILURE:
                 self.failed_at = self.time
                 raise instability(failure, self.steps, self.time, self._phase_sets())
@@ -289,18 +288,6 @@ class Simulation(ReadOut):
             ahead = (math.ceil((until - self.time) / self.last_dt) if math.isfinite(until)
                      else MAX_BATCH)
             batch = max(1, min(ahead, cap - self.steps, MAX_BATCH))
-
-    def sync(self):
-        """The device's status row read into the host's time, steps, particle-steps and dt
-        (after a batch, or after a stop between two launches); returns the row."""
-        status = self._status.read()
-        self.time = float(status[_COLUMN["time"]])
-        self.steps = int(status[_COLUMN["steps"]])
-        self.particle_steps = float(status[_COLUMN["particle_steps"]])
-        self.last_dt = float(status[_COLUMN["dt"]])
-        if self.lifted_walls:
-            self.gate_moved = True
-        return status
 
     def _phase_sets(self) -> dict:
         return {"water": self.water.particles if self.water is not None else None,

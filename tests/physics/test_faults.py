@@ -103,7 +103,10 @@ def test_sigterm_stops_the_run_as_ctrl_c_does_and_keeps_what_it_wrote(tmp_path, 
     out = tmp_path / "term"
     code, err, took = signalled_run(out, signal.SIGTERM, "run.output_interval=0.01")
     assert code == 128 + signal.SIGTERM, err
-    assert took < 5 and "Traceback" not in err
+    # within 10 s, a checkpoint included: the first one compiles its copy kernels (47 fields
+    # of the dam break, 1.7 s on an idle machine; 6 s with the suite beside it)
+    assert took < 10 and "Traceback" not in err
+    assert (out / "checkpoint.npz").is_file()
     assert "terminated by SIGTERM" in err and f"the run folder {out} keeps" in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "terminated" and summary["steps"] > 0
