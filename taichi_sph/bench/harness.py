@@ -1,5 +1,6 @@
-"""What every benchmark script (benchmarks/) shares: a case run as ``taichi-sph run`` would
-(in this process, ``run_row``, or in a child of its own, ``run_process``), a run folder per
+"""What every benchmark script (benchmarks/) shares: a case run by ``taichi-sph run`` in a
+child of its own, through the sweep's runner (``run_row`` gives its results-table row,
+``run_process`` its summary), a run folder per
 case under benchmarks/out/ (ignored by git), a run that goes unstable a row of its own (its
 summary says so) rather than the end of the benchmark, ``--only`` rows merged into the
 results, the day's yardstick, and the command line every script takes (``arguments``)."""
@@ -7,12 +8,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 from ..config import SceneConfig, load_config
-from ..driver import run_case
-from ..solver.checks import InstabilityError
 
 ROOT = Path(__file__).resolve().parents[2]     # the repository: configs/, benchmarks/
 
@@ -23,20 +21,17 @@ def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig,
     """Run ``config`` with ``overrides`` into benchmarks/out/<label>; returns its config and
     the row every results table starts from (counts, steps, compile and run time,
     particle-steps/s, status, the metrics, the run folder)."""
-    cfg = load_config(ROOT / config, overrides)
+    cfg = load_config(ROOT / config, overrides)       # a bad row stops here, named
     out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
-    start = time.perf_counter()
     until_unstable = None
-    try:
-        s = run_case(cfg, out, progress=False, overwrite=True).summary
-    except InstabilityError as err:        # a row of its own, not the end of the benchmark
-        s = json.loads((out / "summary.json").read_text())
-        print(f"{label}: {err}", flush=True)
+    s, wall, _ = run_process(ROOT / config, overrides, out)   # the package's one runner
+    if s["status"] == "unstable":          # a row of its own, not the end of the benchmark
+        print(f"{label}: {s.get('message', '')}", flush=True)
         until_unstable = metrics_until_unstable(cfg, out)
     row = {"case": label, "config": config, "overrides": overrides, "dx": cfg.numerics.dx,
            "counts": s["counts"], "steps": s["steps"], "simulated_s": s["simulated_time_s"],
            "compile_s": s["wall_time_s"]["compile_and_first_step"],
-           "run_s": s["wall_time_s"]["run"], "total_s": time.perf_counter() - start,
+           "run_s": s["wall_time_s"]["run"], "total_s": wall,
            "particle_steps_per_s": s["particle_steps_per_s"], "status": s["status"],
            "message": s.get("message", ""), "metrics": s["metrics"],
            "run_dir": str(out.relative_to(ROOT))}
