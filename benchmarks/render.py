@@ -30,6 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from taichi_sph.bench.harness import commit, worktree  # noqa: E402
 from taichi_sph.config import load_config  # noqa: E402
 from taichi_sph.render import FrameRenderer, VideoWriter  # noqa: E402
 from taichi_sph.render.snapshot import Snapshot  # noqa: E402
@@ -101,17 +102,6 @@ def write_table(rows, path: Path, command: str) -> None:
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
-def _worktree(commit: str) -> Path:
-    """A checkout of ``commit`` under benchmarks/out/render/, made once."""
-    import subprocess
-    tree = OUT / f"base-{commit}"
-    if not (tree / "benchmarks" / "render.py").exists():
-        OUT.mkdir(parents=True, exist_ok=True)
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), commit], cwd=ROOT,
-                       check=True, capture_output=True)
-    return tree
-
-
 def _one(tree: Path, frames: int, particles: int, backend: str) -> dict:
     """One run of ``tree``'s benchmarks/render.py for one back-end, in its own process."""
     import subprocess
@@ -127,10 +117,8 @@ def _one(tree: Path, frames: int, particles: int, backend: str) -> dict:
 def compare(args) -> None:
     """Base against this tree, alternating rounds, into RENDER.md's side-by-side table."""
     import statistics
-    import subprocess
-    base = _worktree(args.base)
-    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                          capture_output=True, text=True).stdout.strip()
+    base = worktree(args.base, OUT)
+    head = commit()
     runs = {(b, side): [] for b in args.backends for side in ("base", "new")}
     saved = (ROOT / "benchmarks" / "results_render.json").read_text() \
         if (ROOT / "benchmarks" / "results_render.json").exists() else None

@@ -23,6 +23,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.bench.harness import commit  # noqa: E402
 
 DRIVE = """
 import json, sys, time
@@ -70,11 +73,10 @@ def main() -> None:
         for label in rows:
             rows[label].append(_one(args.frames, unbudgeted=label.startswith("without")))
             print(label, rows[label][-1], flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                            capture_output=True, text=True).stdout.strip()
+    head = commit()
     lines = ["# Benchmark results: the live sandbox", "",
              f"Written by `python benchmarks/sandbox.py --frames {args.frames} --runs "
-             f"{args.runs}` on {datetime.date.today()}, at {commit}, {platform.machine()}, "
+             f"{args.runs}` on {datetime.date.today()}, at {head}, {platform.machine()}, "
              f"{os.cpu_count()} cores, `ti.cpu`, Xvfb: the dam break at Δx = 0.015 m "
              f"({rows['with the step budget'][0]['particles']} water particles) at the sandbox's "
              "default time scale (0.25), driven by the real clock, the medians of the runs.", "",

@@ -30,6 +30,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "out" / "step_cost"
+sys.path.insert(0, str(ROOT))
+
+from taichi_sph.bench.harness import commit, worktree  # noqa: E402
 
 # label, config, overrides (each row's stretch of simulated time is its end_time)
 ROWS = [
@@ -43,17 +46,6 @@ ROWS = [
      ["numerics.dx=0.01", "run.end_time=0.15", "validation.interfaces.times=[0.15]",
       "run.output_interval=0.15"]),
 ]
-
-
-def _worktree(commit: str) -> Path:
-    sha = subprocess.run(["git", "rev-parse", "--short", commit], cwd=ROOT, check=True,
-                         capture_output=True, text=True).stdout.strip()
-    path = OUT / f"base-{sha}"
-    if not path.exists():
-        OUT.mkdir(parents=True, exist_ok=True)
-        subprocess.run(["git", "worktree", "add", "--detach", str(path), sha], cwd=ROOT,
-                       check=True, capture_output=True)
-    return path
 
 
 def _run(tree: Path, label: str, config: str, overrides: list[str], tag: str) -> dict:
@@ -83,9 +75,8 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=2, help="alternating runs of each, a row")
     ap.add_argument("--only", action="append", help="rows whose label contains this")
     args = ap.parse_args()
-    base = _worktree(args.base)
-    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
-                          capture_output=True, text=True).stdout.strip()
+    base = worktree(args.base, OUT)
+    head = commit()
     dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
     rows = []

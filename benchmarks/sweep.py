@@ -16,7 +16,6 @@ import csv
 import platform
 import shutil
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -24,6 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from taichi_sph.bench.harness import commit  # noqa: E402
 from taichi_sph.sweep import parse_vary, run_sweep  # noqa: E402
 from taichi_sph.sweep.pool import cores  # noqa: E402
 
@@ -66,11 +66,10 @@ def main() -> None:
     first = next(iter(tables.values()))
     agree = all(t == first for t in tables.values())
     base = statistics.median(walls["one after the other"])
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                            capture_output=True, text=True).stdout.strip()
+    head = commit()
     lines = ["# Benchmark results: sweeps", "",
              f"Written by `python benchmarks/sweep.py --rounds {args.rounds}` on "
-             f"{time.strftime('%Y-%m-%d')}, at {commit}, {platform.machine()}, {n} cores: "
+             f"{time.strftime('%Y-%m-%d')}, at {head}, {platform.machine()}, {n} cores: "
              f"`taichi-sph sweep configs/dam_break.toml --set {FIXED[0]} "
              + " ".join(f"--vary {v}" for v in VARY)
              + "`, 8 runs of the dam break at H/Δx = 20 to t = 1.75 s, each a validate in a "

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import get_args
 
 from .config import ConfigError, load_config
+from .config.parse import parse_value
 from .config.schema import Arch, ColourBy, Colormap, ColourScale, RenderBackend
 
 EXIT_CONFIG, EXIT_UNSTABLE, EXIT_FAILED = 2, 3, 4
@@ -137,14 +138,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _float_or_text(text: str):
-    """A flag's word as a number where it is one (the loader names what it expected)."""
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
 def _render_values(args) -> dict:
     """The picture flags as render.* values, checked like the file."""
     keys = {"backend": "backend", "color_by": "color_by", "colormap": "colormap",
@@ -154,7 +147,7 @@ def _render_values(args) -> dict:
     values = {key: getattr(args, attr, None) for attr, key in keys.items()}
     view = getattr(args, "view", None)
     if view:
-        values["view"] = view[0] if len(view) == 1 else [_float_or_text(v) for v in view]
+        values["view"] = view[0] if len(view) == 1 else [parse_value(v) for v in view]
     return {f"render.{key}": value for key, value in values.items() if value is not None}
 
 

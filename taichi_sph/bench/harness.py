@@ -81,6 +81,26 @@ def run_process(config: str | Path, overrides: list[str], out: Path,
     return json.loads((out / "summary.json").read_text()), wall, log
 
 
+def commit(rev: str = "HEAD") -> str:
+    """The short hash of ``rev`` in the repository (what a results table says it measured)."""
+    import subprocess
+    return subprocess.run(["git", "rev-parse", "--short", rev], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout.strip()
+
+
+def worktree(rev: str, under: Path) -> Path:
+    """A checkout of ``rev`` at ``under``/base-<hash>, made once: the earlier tree a
+    benchmark runs side by side with this one."""
+    import subprocess
+    sha = commit(rev)
+    path = under / f"base-{sha}"
+    if not path.exists():
+        under.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "worktree", "add", "--detach", str(path), sha], cwd=ROOT,
+                       check=True, capture_output=True)
+    return path
+
+
 def merge_rows(results: Path, fresh: list[dict], order: list[str]) -> list[dict]:
     """``--only``: the rows of ``results`` (a results JSON) with ``fresh`` in place of, or
     beside, the rows of the same case, in the benchmark's ``order`` of cases; written back."""

@@ -12,6 +12,7 @@ from .check_validation import check_validation
 from .errors import require
 from .geometry import (box_ok, check_counts, face_into_wall, inflow_buffer_corners, inside,
                        overlap, tank_wall_boxes)
+from .outputs import scene_phases
 from .schema import SceneConfig
 
 # The numerics keys that tune the mirror ghosts (numerics.water_wall = "mirror_ghosts") only.
@@ -22,8 +23,7 @@ def check_meaning(cfg: SceneConfig, source: str | None = None) -> None:
     """Every check of the config, in the order of its tables; the first refusal is raised."""
     _check_run_and_numerics(cfg, source)
     check_counts(cfg, source)                     # the scene's size, before any geometry
-    # the phases present: the bodies', and water wherever an inflow injects it
-    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
+    phases = scene_phases(cfg)
     _check_water(cfg, phases, source)
     _check_soil(cfg, phases, source)
     solids = _check_domain_and_walls(cfg, source)

@@ -221,11 +221,16 @@ class RenderConfig:
     gif_width: int = doc("width of the GIF, px (GIFs are large)", 480)
 
 
+def scene_phases(cfg) -> set[str]:
+    """The phases a scene holds: its bodies', and water wherever an inflow injects it."""
+    return {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
+
+
 def resolved_colour(cfg) -> str:
     """render.color_by with auto decided by the scene's phases (a jet's water counts)."""
     if cfg.render.color_by != "auto":
         return cfg.render.color_by
-    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
+    phases = scene_phases(cfg)
     if phases == {"water", "soil"}:
         return "phase"
     return "vertical_stress" if phases == {"soil"} else "pressure"

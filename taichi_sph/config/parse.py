@@ -180,11 +180,16 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if "=" not in text:
         raise ConfigError(text, MISSING, "KEY=VALUE with a dotted key, e.g. run.end_time=0.5")
     key, raw = text.split("=", 1)
+    return split_key(key, raw), parse_value(raw)
+
+
+def parse_value(text: str) -> Any:
+    """A value as ``--set`` reads it: TOML (``0.5``, ``[1, 2]``, ``"a"``), or the bare
+    word where it is not TOML (``wendland_c2``)."""
     try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        return tomllib.loads(f"v = {text.strip()}")["v"]
     except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return split_key(key, raw), value
+        return text.strip()
 
 
 def split_key(key: str, value: Any = MISSING) -> list[str]:

@@ -121,7 +121,6 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
     """The run proper, into a prepared folder: its summary (written), or the cause raised
     once the summary is written (state.summary_written says whether that worked)."""
     from ..solver.checks import InstabilityError
-    from ..solver.simulation import Simulation
 
     run_info = {**info, "backend": {k: v for k, v in backend.items() if k != "real"},
                 "taichi_sph_version": __version__, "python": platform.python_version(),
@@ -142,9 +141,7 @@ def _run(cfg, info, scene, plan, backend, folder: RunFolder, state: _RunState, *
             folder.write_json("run.json", run_info)
             if scene.wall_x.shape[0]:
                 folder.write_walls(scene.wall_x)
-            sim = Simulation(scene, plan, real=backend["real"],
-                             deterministic=backend["deterministic"],
-                             probes_every_step=cfg.run.probe_interval <= 0)
+            sim = _simulation(scene, plan, backend, cfg)
         else:
             folder.resume(resumed[0]["folder"])
         bar = Progress(cfg.run.end_time, n_particles, enabled=progress)
@@ -192,12 +189,17 @@ class CannotResume(ValueError):
     touched."""
 
 
+def _simulation(scene, plan, backend, cfg):
+    """The scene's simulation on the backend, at t = 0."""
+    from ..solver.simulation import Simulation
+    return Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"],
+                      probes_every_step=cfg.run.probe_interval <= 0)
+
+
 def _restored(scene, plan, backend, cfg, resumed, folder):
     """The simulation of ``scene`` in the state of the checkpoint ``resumed``."""
-    from ..solver.simulation import Simulation
     from . import checkpoint
-    sim = Simulation(scene, plan, real=backend["real"], deterministic=backend["deterministic"],
-                     probes_every_step=cfg.run.probe_interval <= 0)
+    sim = _simulation(scene, plan, backend, cfg)
     host, arrays = resumed
     try:
         checkpoint.restore(sim, host, arrays, folder.path / checkpoint.NAME)

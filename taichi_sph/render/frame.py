@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.outputs import scene_phases
 from ..config.schema import SceneConfig
 from ..validation.interfaces import STACK_GAP
 from ..validation.plots import PLASTIC_STRAIN_FLOOR
@@ -80,6 +81,14 @@ def bed_view(cfg: SceneConfig) -> tuple[tuple[float, float], tuple[float, float]
         x0 = 0.5 * (min(b.min[0] for b in soil) + max(b.max[0] for b in soil)) - 0.5 * width
     y0 = top - BED_VIEW_BELOW * height
     return (x0, y0), (x0 + width, y0 + height)
+
+
+def frame_points(cfg: SceneConfig, walls: np.ndarray, first: Snapshot) -> np.ndarray:
+    """What the view ``all`` frames: the walls and the bodies, or the domain if there are no
+    walls to hold the water in view."""
+    if walls.size:
+        return np.concatenate([walls, first.x])
+    return np.array([cfg.domain.min, cfg.domain.max], dtype=float)
 
 
 def make_view(cfg: SceneConfig, points: np.ndarray) -> View:
@@ -153,8 +162,7 @@ def colour_maps(cfg: SceneConfig, field: style.FieldSpec, log: bool) -> list[Col
             found = (PLASTIC_STRAIN_FLOOR, max(found[1], 10 * PLASTIC_STRAIN_FLOOR))
         return found
 
-    phases = {b.phase for b in cfg.bodies} | ({"water"} if cfg.inflows else set())
-    if field.soil_only or phases != {"water", "soil"}:
+    if field.soil_only or scene_phases(cfg) != {"water", "soil"}:
         return [ColourMap(field.label, None, span(None), style.colour_lut(opts.colormap))]
     return [ColourMap(f"water: {field.label}", style.WATER, span("water"),
                       style.colour_lut(opts.colormap)),
@@ -194,11 +202,7 @@ class FrameRenderer:
         self.cfg, self.opts = cfg, cfg.render
         self.dx = cfg.numerics.dx
         self.walls = walls if self.opts.walls else np.zeros((0, 2))
-        # What the picture frames: the walls and the bodies, or the domain if there are no
-        # walls to hold the water in view.
-        points = (np.concatenate([walls, first.x]) if walls.size
-                  else np.array([cfg.domain.min, cfg.domain.max], dtype=float))
-        self.view = make_view(cfg, points)
+        self.view = make_view(cfg, frame_points(cfg, walls, first))
         capacity = self.walls.shape[0] + first.count
         self.raster = choose_backend(backend or self.opts.backend, self.view.width,
                                      self.view.height, capacity, log)

@@ -105,8 +105,7 @@ class Overlay:
     # ---------------------------------------------------------------- what changes each frame
     def _clock(self, text: str, pad: int):
         """The clock's patch (on its card) at the top left, and the y under it."""
-        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-        x0, y0, x1, y1 = probe.textbbox((pad, pad), text, font=self.font)
+        x0, y0, x1, y1 = (v + pad for v in self.font.getbbox(text))    # text at (pad, pad)
         box = (max(x0 - pad, 0), max(y0 - pad, 0), min(x1 + pad, self.width),
                min(y1 + pad, self.height))
         layer = Image.new("RGBA", (box[2] - box[0], box[3] - box[1]), CARD)

@@ -150,7 +150,7 @@ class Sandbox:
         # the window's picture as GGUI takes it, RGBA bytes by (x, y): the scene's and the
         # panel's pictures are put in by _to_canvas (GGUI packs it on its own)
         self.image = np.zeros((self.width, self.height), np.uint32)
-        self.panel = _Panel(self.renderer.view.width, self.height)
+        self.panel = _Panel(self.height)
         self.last_draw = time.perf_counter()
         self.failure = None
         self.message = ""                # the last screenshot's path, or what went wrong
@@ -169,11 +169,10 @@ class Sandbox:
                                       log=self.log)
 
     def _natural_height(self, width: int) -> int:
-        from .frame import make_view
-        points = (np.concatenate([self.scene_walls, self.first.x]) if self.scene_walls.size
-                  else np.array([self.cfg.domain.min, self.cfg.domain.max], dtype=float))
-        opts = replace(self.cfg.render, width=width)
-        return make_view(replace(self.cfg, render=opts), points).height
+        """The live picture's height at ``width`` as the scene's view gives it."""
+        from .frame import frame_points, make_view
+        cfg = replace(self.cfg, render=replace(self.cfg.render, width=width))
+        return make_view(cfg, frame_points(cfg, self.scene_walls, self.first)).height
 
     # ---------------------------------------------------------------- controls
     def set_constant(self, param: str, value: float) -> None:
@@ -375,7 +374,7 @@ class _Panel:
     """The docked panel's picture: the readout at the top, the buttons under it (drawn once,
     their boxes kept for the clicks), and room for the sliders below."""
 
-    def __init__(self, left: int, height: int):
+    def __init__(self, height: int):
         from .overlay import _font
         self.height = height
         self.size = 16

@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import ConfigError, load_config
-from ..config.parse import split_key
+from ..config.parse import parse_value, split_key
 
 
 @dataclass(frozen=True)
@@ -60,13 +59,7 @@ def parse_vary(text: str) -> Varied:
     texts = [t for t in split_values(raw) if t]
     if not texts:
         raise ConfigError(key, raw, "one value or more, separated by commas")
-    values = []
-    for t in texts:
-        try:
-            values.append(tomllib.loads(f"v = {t}")["v"])
-        except tomllib.TOMLDecodeError:
-            values.append(t)                 # a bare word, as --set takes one
-    return Varied(key, tuple(values), tuple(texts))
+    return Varied(key, tuple(parse_value(t) for t in texts), tuple(texts))
 
 
 def _label(values: dict[str, str]) -> str:

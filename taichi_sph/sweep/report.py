@@ -104,6 +104,7 @@ def write_figures(rows: list[dict], keys: list[str], metrics: list[str], out: Pa
     done = [r for r in rows if r.get("status") in ("completed", "unstable")]
     if not done or not keys:
         return []
+    flat = [flatten(r.get("metrics") or {}) for r in done]      # once a run
     x_key, others = keys[0], keys[1:]
     written = []
     for metric in metrics[:most]:
@@ -111,8 +112,8 @@ def write_figures(rows: list[dict], keys: list[str], metrics: list[str], out: Pa
         FigureCanvasAgg(fig)
         ax = fig.add_subplot(1, 1, 1)
         groups: dict[tuple, list] = {}
-        for r in done:
-            y = flatten(r.get("metrics") or {}).get(metric)
+        for r, m in zip(done, flat):
+            y = m.get(metric)
             if y is not None and isinstance(r["values"][x_key], (int, float)):
                 groups.setdefault(tuple(r["values"][k] for k in others), []).append(
                     (r["values"][x_key], y))
@@ -137,8 +138,8 @@ def write_figures(rows: list[dict], keys: list[str], metrics: list[str], out: Pa
         FigureCanvasAgg(fig)
         ax = fig.add_subplot(1, 1, 1)
         for metric in metrics[:most]:
-            pts = [(r["wall_s"], abs(flatten(r.get("metrics") or {})[metric]))
-                   for r in done if r.get("wall_s") and metric in flatten(r.get("metrics") or {})]
+            pts = [(r["wall_s"], abs(m[metric])) for r, m in zip(done, flat)
+                   if r.get("wall_s") and metric in m]
             if not pts:
                 continue
             line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", label=metric)
