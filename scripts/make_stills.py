@@ -5,7 +5,8 @@ run of its own config (made first, under runs/stills/, where it is missing).
     .venv/bin/python scripts/make_stills.py --only dam_break --threads 1
 
 Each still names its config, the time it shows and the render keys it sets, in
-docs/stills/README.md (written here). The two oblique jets run at Δx = 5 mm, twice their
+docs/stills/README.md (written here). They are drawn headless, so every machine draws the
+same pixels. The two oblique jets run at Δx = 5 mm, twice their
 configs' spacing (their 30 min each at 2.5 mm buy nothing a still shows); every other case
 runs its config as shipped.
 """
@@ -114,7 +115,9 @@ def draw(still: Still, runs: Path, out: Path) -> dict:
     # the shipped config as the run had it (its spacing), with the still's picture keys: a
     # run made before a render default changed is drawn as the config draws it today
     sets = [f"{k}={_toml(v)}" for k, v in base.run_set.items()]
-    sets += [f"render.width={WIDTH}", f"render.height={HEIGHT}"]
+    # the headless back-end: the same pixels on every machine (auto takes GGUI where Vulkan
+    # starts, whose discs are anti-aliased otherwise)
+    sets += [f"render.width={WIDTH}", f"render.height={HEIGHT}", 'render.backend="headless"']
     sets += [f"render.{k}={_toml(v)}" for k, v in still.render.items()]
     cfg = load_config(ROOT / "configs" / still.config, sets)
     files = frame_files(run)
@@ -158,8 +161,8 @@ def _toml(value) -> str:
 def write_index(rows: list[dict], out: Path) -> None:
     """docs/stills/README.md: each still with its config, time, settings and sizes."""
     lines = ["# Stills at lecture size", "",
-             f"Every shipped case at {WIDTH} × {HEIGHT}, drawn by `python scripts/make_stills.py` "
-             "from a run of its config (under `runs/stills/`, made where missing). Text is "
+             f"Every shipped case at {WIDTH} × {HEIGHT}, drawn headless by `python "
+             "scripts/make_stills.py` from a run of its config (under `runs/stills/`, made where missing). Text is "
              "the overlay's size in px; the erodible layer's height is the median over the "
              "columns that show it.", "",
              "| still | config | t, s | Δx, m | colour | view | text, px | erodible layer, px |",
