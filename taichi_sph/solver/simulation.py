@@ -260,15 +260,15 @@ class Simulation(ReadOut):
         failing step, with the state as that step left it."""
         cap = min(max_steps if max_steps is not None else 2**31 - 1, 2**31 - 1)
         batch = 1
-        while True:
-            if self.probes_every_step:
-                if self.probes_full():
-                    raise RuntimeError("the probes' device block is full: read_probes() "
-                                       "before stepping on")
-                batch = min(batch, PROBE_BLOCK - self.probe_rows)
-            launch_step, launch_sample = self._launch_step, self._launch_sample
-            done = 0
-            with held_stops() as stops:          # a stop ends the batch between two steps
+        with held_stops() as stops:        # a stop ends the stepping between two steps
+            while not stops:
+                if self.probes_every_step:
+                    if self.probes_full():
+                        raise RuntimeError("the probes' device block is full: "
+                                           "read_probes() before stepping on")
+                    batch = min(batch, PROBE_BLOCK - self.probe_rows)
+                launch_step, launch_sample = self._launch_step, self._launch_sample
+                done = 0
                 for _ in range(batch):
                     launch_step(until, cap, STEP)
                     if self.probes_every_step:   # a launch of its own (solver/probes.py)
@@ -279,15 +279,15 @@ class Simulation(ReadOut):
                 if self.probes_every_step:
                     self.probe_rows += done
                 status = self.sync()
-            failure = int(status[STATUS_COLUMN["failure"]])
-            if failure != NO_FAILURE:
-                self.failed_at = self.time
-                raise instability(failure, self.steps, self.time, self._phase_sets())
-            if self.time >= until or self.steps >= cap or self.probes_full():
-                break
-            ahead = (math.ceil((until - self.time) / self.last_dt) if math.isfinite(until)
-                     else MAX_BATCH)
-            batch = max(1, min(ahead, cap - self.steps, MAX_BATCH))
+                if int(status[STATUS_COLUMN["failure"]]) != NO_FAILURE:
+                    self.failed_at = self.time
+                    raise instability(int(status[STATUS_COLUMN["failure"]]), self.steps,
+                                      self.time, self._phase_sets())
+                if self.time >= until or self.steps >= cap or self.probes_full():
+                    break
+                ahead = (math.ceil((until - self.time) / self.last_dt)
+                         if math.isfinite(until) else MAX_BATCH)
+                batch = max(1, min(ahead, cap - self.steps, MAX_BATCH))
 
     def _phase_sets(self) -> dict:
         return {"water": self.water.particles if self.water is not None else None,
