@@ -123,7 +123,7 @@ def test_a_write_that_fails_stops_the_run_with_a_failed_summary(tmp_path, monkey
     from taichi_sph.io import run_folder
     from taichi_sph.io.run_folder import RunFolderError
 
-    real, calls = np.savez_compressed, []
+    real, calls = run_folder.write_npz, []
 
     def fills_up(f, **arrays):
         calls.append(1)
@@ -131,7 +131,7 @@ def test_a_write_that_fails_stops_the_run_with_a_failed_summary(tmp_path, monkey
             f.write(b"PK\x03\x04 half a frame")
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         real(f, **arrays)
-    monkeypatch.setattr(run_folder.np, "savez_compressed", fills_up)
+    monkeypatch.setattr(run_folder, "write_npz", fills_up)
     cfg = load_config(REPO / "configs/dam_break.toml", ["numerics.dx=0.05", "run.end_time=0.1",
                                                         "run.output_interval=0.02"])
     out = tmp_path / "full"

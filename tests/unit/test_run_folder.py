@@ -92,6 +92,24 @@ def test_a_frame_that_fails_is_not_listed_and_leaves_no_file(tmp_path, monkeypat
     assert folder.frame_count == 1 and "1 frame" in folder.listing()
 
 
+def test_a_frame_reads_back_exactly_and_is_deflated(tmp_path):
+    """write_npz's frame (zlib level 1, not numpy's savez_compressed) is an npz as np.load
+    reads it: every array back bit for bit with its dtype and shape, the phase's name and
+    the time among them, in less room than the raw arrays."""
+    folder = RunFolder(prepare(tmp_path / "run"))
+    rng = np.random.default_rng(5)
+    state = {"x": np.round(rng.random((5000, 3)), 3), "v": np.zeros((5000, 3)),
+             "rho": np.full(5000, 1000.0), "phase_code": np.arange(5000, dtype=np.int8) % 2,
+             "erodible": np.arange(5000) % 3 == 0}
+    path = folder.write_frame(0.25, "water", state)
+    frame = read_frame(path)
+    assert float(frame["time"]) == 0.25 and str(frame["phase"]) == "water"
+    for name, value in state.items():
+        assert frame[name].dtype == value.dtype and np.array_equal(frame[name], value), name
+    raw = sum(v.nbytes for v in state.values())
+    assert path.stat().st_size < 0.5 * raw
+
+
 def test_a_csv_row_that_cannot_be_written_is_cut_back(tmp_path):
     log = CsvLog(tmp_path / "series.csv", ["time_s", "total_J"])
     log.write([0.0, 1.0])
