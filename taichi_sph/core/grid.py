@@ -18,6 +18,12 @@ import math
 
 import taichi as ti
 
+# cells in a block of the parallel scan (CellList._scan_in_blocks), and the grids that take it:
+# Taichi gives a CPU loop of fewer than 1024 iterations to one thread, so a grid of at least
+# 1024 blocks
+SCAN_BLOCK = 256
+PARALLEL_SCAN_CELLS = 1024 * SCAN_BLOCK
+
 
 @ti.data_oriented
 class Grid:
@@ -69,6 +75,12 @@ class CellList:
         self.start = ti.field(ti.i32, shape=self.buckets + 1)
         self.cell = ti.field(ti.i32, shape=max(capacity, 1))
         self.rank = ti.field(ti.i32, shape=max(capacity, 1))
+        # a grid of PARALLEL_SCAN_CELLS or more is cleared and scanned in blocks, in parallel
+        self.scan_blocks = 0
+        if self.buckets >= PARALLEL_SCAN_CELLS:
+            self.scan_blocks = -(-(self.buckets + 1) // SCAN_BLOCK)
+            self.block_total = ti.field(ti.i32, shape=self.scan_blocks)
+            self.block_start = ti.field(ti.i32, shape=self.scan_blocks)
 
     @ti.func
     def bucket(self, x, kind):
@@ -83,13 +95,20 @@ class CellList:
     def build(self, x: ti.template(), n, kind: ti.template(), go=1):
         """Counting sort by cell (inside the caller's kernel): fills ``start``, and each
         particle's cell and rank, from which ``slot(i)`` gives where it moves to; nothing
-        where ``go`` is 0 (the list stays as it was). Counting and the scan run serially:
-        they are cheap, and a parallel loop costs a thread-pool round trip (~0.1 ms on
-        our 2-core machine) that would exceed their work. ``kind`` (read with_dead only:
-        < 0 removed) is any per-particle field otherwise."""
-        ti.loop_config(serialize=True)
-        for c in range(self.buckets * go):
-            self.count[c] = 0
+        where ``go`` is 0 (the list stays as it was). Counting runs serially, so that the
+        ranks are the same from run to run; the counts are cleared and scanned serially
+        too on a small grid (a parallel loop costs a thread-pool round trip, ~0.1 ms on our
+        2-core machine, more than their work), in parallel blocks on a large one
+        (``_scan_in_blocks``: the 1.5M cells of h of a 3D tank at 200k particles took
+        7 ms of a 280 ms step serially). ``kind`` (read with_dead only: < 0 removed) is
+        any per-particle field otherwise."""
+        if ti.static(self.scan_blocks == 0):
+            ti.loop_config(serialize=True)
+            for c in range(self.buckets * go):
+                self.count[c] = 0
+        else:
+            for c in range(self.buckets * go):
+                self.count[c] = 0
         if ti.static(self.deterministic):
             ti.loop_config(serialize=True)
             for i in range(n * go):
@@ -102,12 +121,40 @@ class CellList:
                 c = self.bucket(x[i], kind[i])
                 self.cell[i] = c
                 self.rank[i] = ti.atomic_add(self.count[c], 1)
+        if ti.static(self.scan_blocks == 0):
+            ti.loop_config(serialize=True)
+            for c in range((self.buckets + 1) * go):
+                if c == 0:
+                    self.start[0] = 0
+                else:
+                    self.start[c] = self.start[c - 1] + self.count[c - 1]
+        else:
+            self._scan_in_blocks(go)
+
+    @ti.func
+    def _scan_in_blocks(self, go):
+        """``start`` as the exclusive prefix sum of ``count`` in three loops: each block of
+        SCAN_BLOCK cells' total (in parallel), the blocks' starts (serially, a thousandth of
+        the cells), each block's cells from its start (in parallel). Integer sums: the same
+        starts as the serial scan, so the same order and the same results."""
+        buckets = ti.static(self.buckets)
+        for b in range(self.scan_blocks * go):
+            total = 0
+            for c in range(b * SCAN_BLOCK, ti.min((b + 1) * SCAN_BLOCK, buckets)):
+                total += self.count[c]
+            self.block_total[b] = total
         ti.loop_config(serialize=True)
-        for c in range((self.buckets + 1) * go):
-            if c == 0:
-                self.start[0] = 0
+        for b in range(self.scan_blocks * go):
+            if b == 0:
+                self.block_start[0] = 0
             else:
-                self.start[c] = self.start[c - 1] + self.count[c - 1]
+                self.block_start[b] = self.block_start[b - 1] + self.block_total[b - 1]
+        for b in range(self.scan_blocks * go):
+            running = self.block_start[b]
+            for c in range(b * SCAN_BLOCK, ti.min((b + 1) * SCAN_BLOCK, buckets + 1)):
+                self.start[c] = running
+                if c < buckets:
+                    running += self.count[c]
 
     @ti.func
     def slot(self, i):

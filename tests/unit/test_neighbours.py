@@ -108,3 +108,28 @@ def test_cell_list_finds_exactly_the_brute_force_neighbours_in_3d(taichi_cpu_f64
                 np.array(grid.shape) - 1).astype(int)
     cell = (c[:, 2] * grid.shape[1] + c[:, 1]) * grid.shape[0] + c[:, 0]
     assert np.all(np.diff(cell) >= 0)          # stored in cell order, x fastest, then y, z
+
+
+def test_a_large_grid_scanned_in_blocks_sorts_as_the_serial_scan(taichi_cpu_f64, monkeypatch):
+    """A grid of PARALLEL_SCAN_CELLS cells or more is cleared and scanned in parallel
+    blocks (a 3D tank's cells of h): the cell starts, the sorted order and each particle's
+    neighbours are those of the serial scan."""
+    from taichi_sph.core import grid as grid_module
+    from taichi_sph.core.grid import PARALLEL_SCAN_CELLS, SCAN_BLOCK
+
+    rng = np.random.default_rng(19)
+    lo, hi, support = (0.0, 0.0, 0.0), (1.0, 0.7, 0.5), 0.02      # 350k cells of 0.01
+    points = rng.uniform(lo, hi, size=(40000, 3))
+    counts, sums, blocked_x, blocked = _neighbour_counts(taichi_cpu_f64, points, lo, hi,
+                                                         support, True, 2)
+    assert blocked.cells.scan_blocks > 0 and blocked.cells.buckets >= PARALLEL_SCAN_CELLS
+    assert blocked.cells.buckets % SCAN_BLOCK != 0          # a last block part full
+    monkeypatch.setattr(grid_module, "PARALLEL_SCAN_CELLS", 10 ** 12)
+    serial_counts, serial_sums, serial_x, serial = _neighbour_counts(
+        taichi_cpu_f64, points, lo, hi, support, True, 2)
+    assert serial.cells.scan_blocks == 0
+    np.testing.assert_array_equal(blocked.cells.start.to_numpy(), serial.cells.start.to_numpy())
+    np.testing.assert_array_equal(blocked_x, serial_x)
+    assert counts.sum() > len(points)
+    np.testing.assert_array_equal(counts, serial_counts)
+    np.testing.assert_array_equal(sums, serial_sums)
