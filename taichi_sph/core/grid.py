@@ -51,6 +51,16 @@ class Grid:
         return c
 
     @ti.func
+    def cell_of_index(self, index):
+        """The integer coordinates of cell number ``index`` (``cell_index``'s inverse)."""
+        c = ti.Vector.zero(ti.i32, self.dim)
+        rest = index
+        for a in ti.static(range(self.dim)):
+            c[a] = rest % self.shape[a]
+            rest //= self.shape[a]
+        return c
+
+    @ti.func
     def cell_index(self, c):
         """The number of cell ``c`` (its integer coordinates): x fastest, then y, then z."""
         index = c[self.dim - 1]
@@ -155,6 +165,25 @@ class CellList:
                 self.start[c] = running
                 if c < buckets:
                     running += self.count[c]
+
+    @ti.func
+    def any_within_reach(self, cell):
+        """Whether any particle of the set lies in the block of cells a neighbour loop
+        from ``cell`` (integer coordinates) walks (``row_range``'s rows)."""
+        found = 0
+        reach = ti.static(self.grid.reach)
+        if ti.static(self.grid.dim == 2):
+            for dy in range(-reach, reach + 1):
+                begin, end = self.row_range(cell, dy, 0)
+                if end > begin:
+                    found = 1
+        else:
+            for dz in range(-reach, reach + 1):
+                for dy in range(-reach, reach + 1):
+                    begin, end = self.row_range(cell, dy, dz)
+                    if end > begin:
+                        found = 1
+        return found
 
     @ti.func
     def slot(self, i):

@@ -27,7 +27,7 @@ F64_BASELINE_BYTES = 25 * MiB       # more, for the kernels compiled in f64
 # Per slot: Taichi field values (4 bytes each in f32, 8 in f64) and host bytes besides.
 FIELD_VALUES = {"water": 34, "soil": 58, "walls": 16}
 HOST_BYTES = {"water": 424, "soil": 1568, "walls": 236}
-CELL_BYTES = 4 * 4                  # count and start, per particle kind with a cell list
+CELL_BYTES = 4 * 4                  # count and start (the ghosts: and cells_near), per kind with a cell list
 DEFAULT_SHARE = 0.8                 # of this machine's memory, with run.max_memory_GiB = 0
 
 

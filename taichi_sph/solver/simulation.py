@@ -156,6 +156,8 @@ class Simulation(ReadOut):
         # sorts' empty loops would cost ~0.1 ms a step), then the ghosts' values at t = 0
         if place_walls:
             self.walls.particles.sort()
+            if self.walls.cells_near is not None:
+                self.walls.mark_cells_near()
         if self.soil is not None and not self.moving_soil:
             self.soil.particles.sort()
         self._launch_step(0.0, 0, SORT)

@@ -245,8 +245,9 @@ class SoilPhase:
                               whole_kernel=1)
             self.nbr.for_each_neighbour(me.x, sp, self._soil_pair, me, sums)
             if ti.static(self.has_walls):
-                self.nbr.for_each_neighbour(me.x, self.walls.particles, self._ghost_pair, me,
-                                            sums)
+                if self.walls.near(me.x):
+                    self.nbr.for_each_neighbour(me.x, self.walls.particles, self._ghost_pair,
+                                                me, sums)
             drho, acc = sums.drho, sums.acc
             if ti.static(self.coupled):
                 drho_water, acc_water = self.interface.sums(self.water.particles, me.x, me.v,

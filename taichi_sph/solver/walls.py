@@ -41,6 +41,11 @@ class GhostWalls:
         # the reflection through both walls instead (scene.mirror.wall_images)
         self.corners = self.geometric_normal or self.mirror_sampling
         self.particles = ParticleSet("walls", scene.wall_x.shape[0], grid, deterministic)
+        self.grid = grid
+        # fixed walls: per cell, 1 where ghosts lie in the block a neighbour loop from it
+        # walks (``mark_cells_near``), so that a particle far from every wall skips that
+        # loop's rows (``near``: in a 3D tank most water, 25 row lookups each)
+        self.cells_near = None if self.lifted else ti.field(ti.i32, shape=grid.num_cells)
         g = self.particles
         g.add("x", real, (self.dim,), state=True)
         g.add("mass", real, state=True)
@@ -88,6 +93,22 @@ class GhostWalls:
                      (self.box_lift, np.zeros(n_boxes)),
                      (self.box_velocity, np.zeros((n_boxes, self.dim)))]
         return self.particles.initial_values(**arrays) + boxes
+
+    @ti.kernel
+    def mark_cells_near(self):
+        """``cells_near`` from the ghosts in cell order (after they are sorted)."""
+        for c in range(self.grid.num_cells):
+            self.cells_near[c] = self.particles.cells.any_within_reach(
+                self.grid.cell_of_index(c))
+
+    @ti.func
+    def near(self, x):
+        """Whether a neighbour loop from x can meet a ghost (always, where a gate moves
+        them)."""
+        found = True
+        if ti.static(not self.lifted):
+            found = self.cells_near[self.grid.cell_index(self.grid.cell_coords(x))] != 0
+        return found
 
     @ti.func
     def lift(self, time, dt, go):

@@ -249,8 +249,9 @@ class WaterPhase:
                               b=ti.Matrix.zero(self.real, self.dim, self.dim), ghost=0)
             self.nbr.for_each_neighbour(me.x, wp, self._water_pair, me, sums)
             if ti.static(self.has_walls):
-                self.nbr.for_each_neighbour(me.x, self.walls.particles, self._ghost_pair, me,
-                                            sums)
+                if self.walls.near(me.x):
+                    self.nbr.for_each_neighbour(me.x, self.walls.particles, self._ghost_pair,
+                                                me, sums)
             drho, acc = sums.drho, sums.acc
             if ti.static(self.coupled):
                 drho_soil, acc_soil = self.interface.sums(self.soil.particles, me.x, me.v,

@@ -10,10 +10,10 @@ pytestmark = pytest.mark.physics
 # Taichi's own launches: field access (snode readers/writers) and numpy transfers
 TAICHI_OWN = ("snode_", "ext_arr_", "fill_", "tensor_to_", "matrix_to_", "vector_to_",
               "ndarray_", "field_")
-# the solver's kernels that are not the step: the fixed sets' sorts at reset, the uploads
-# and reads of arrays (core/transfer.py), the probes, the series' sums (solver/series.py)
-# and the status' read-back
-SETUP = {"_sort_kernel", "move", "sample", "_sample", "_copy"}
+# the solver's kernels that are not the step: the fixed sets' sorts at reset (and the cells
+# near the fixed walls), the uploads and reads of arrays (core/transfer.py), the probes, the
+# series' sums (solver/series.py) and the status' read-back
+SETUP = {"_sort_kernel", "mark_cells_near", "move", "sample", "_sample", "_copy"}
 
 
 def _run(tmp_path, overrides, config="configs/dam_break.toml", dx=0.05, end_time=0.02):

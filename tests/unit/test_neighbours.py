@@ -133,3 +133,40 @@ def test_a_large_grid_scanned_in_blocks_sorts_as_the_serial_scan(taichi_cpu_f64,
     assert counts.sum() > len(points)
     np.testing.assert_array_equal(counts, serial_counts)
     np.testing.assert_array_equal(sums, serial_sums)
+
+
+@pytest.mark.parametrize("dim, cells", [(2, 1), (3, 2)])
+def test_any_within_reach_marks_the_cells_whose_block_holds_a_particle(taichi_cpu_f64, dim,
+                                                                        cells):
+    """CellList.any_within_reach (what lets water far from every wall skip its loop over
+    the ghosts, GhostWalls.near): 1 exactly for the cells whose block of neighbour cells
+    holds a particle of the set, here a few clusters in a larger grid."""
+    import taichi as ti
+
+    from taichi_sph.core.grid import Grid
+    from taichi_sph.core.particles import ParticleSet
+
+    rng = np.random.default_rng(23)
+    lo, hi, support = (0.0,) * dim, (1.0, 0.8, 0.6)[:dim], 0.1
+    centres = rng.uniform(lo, hi, size=(3, dim))
+    points = np.vstack([c + rng.normal(scale=0.02, size=(20, dim)) for c in centres])
+    points = np.clip(points, lo, np.array(hi) - 1e-9)
+    grid = Grid(lo, hi, support, cells)
+    pset = ParticleSet("cloud", len(points), grid, True)
+    pset.add("x", ti.f64, (dim,), state=True)
+    pset.upload(x=points)
+    pset.sort()
+    marked = ti.field(ti.i32, shape=grid.num_cells)
+
+    @ti.kernel
+    def mark():
+        for c in range(grid.num_cells):
+            marked[c] = pset.cells.any_within_reach(grid.cell_of_index(c))
+
+    mark()
+    occupied = np.floor((points - np.array(lo)) / grid.cell_size).astype(int)
+    coords = np.stack(np.unravel_index(np.arange(grid.num_cells), grid.shape[::-1])[::-1], axis=1)
+    expected = np.array([np.any(np.all(np.abs(occupied - c) <= grid.reach, axis=1))
+                         for c in coords])
+    assert 0 < expected.sum() < grid.num_cells           # some cells near, some far
+    np.testing.assert_array_equal(marked.to_numpy() != 0, expected)
