@@ -6,8 +6,9 @@ has and the memory a particle takes.
     python benchmarks/three_d.py                 # every part (about 4 h here)
     python benchmarks/three_d.py --only speed    # one part: checks, slab, fine_front,
                                                  # granular, granular_fine, spheric,
-                                                 # spheric_speed, grid, hour or speed
+                                                 # spheric_speed, grid, step, hour or speed
     python benchmarks/three_d.py --only grid --base a5f749c   # side by side with a commit
+    python benchmarks/three_d.py --only step     # the same beside STEP_BASE
     python benchmarks/three_d.py --table-only    # the table from results_3d.json
 
 Writes benchmarks/RESULTS_3d.md and results_3d.json; the runs go to benchmarks/out/3d_*/.
@@ -32,7 +33,7 @@ from taichi_sph.validation.run_data import read_csv  # noqa: E402
 RESULTS = ROOT / "benchmarks" / "results_3d.json"
 TABLE = ROOT / "benchmarks" / "RESULTS_3d.md"
 PARTS = ("checks", "slab", "fine_front", "granular", "granular_fine", "spheric",
-         "spheric_speed", "grid", "hour", "speed")
+         "spheric_speed", "grid", "step", "hour", "speed")
 
 # the checks as the issue states them, each at H/Δx = 20
 CHECKS = [("still tank 3D H/dx=20", "configs/3d/still_tank_3d.toml", []),
@@ -78,6 +79,10 @@ SPHERIC_SPEED = [("SPHERIC Test 2 200k", "configs/3d/dam_break_obstacle_3d.toml"
 # grid's cells of 2h before they became cells of h), alternating, GRID_PAIRS runs of each
 GRID_BASE = "a5f749c"
 GRID_PAIRS = 2
+# the step part: the same beside 8b69428, before the parallel scan of large grids, the skipped
+# ghost loops of water far from the walls and the frames' faster deflate
+STEP_BASE = "8b69428"
+SIDE_BY_SIDE = {"grid": "the 3D neighbour grid", "step": "the 3D step"}
 # the same to 1 s of flow, as a user would run it: the config's frames, series and probes
 HOUR = [("SPHERIC Test 2 200k to 1 s", "configs/3d/dam_break_obstacle_3d.toml",
          ["numerics.dx=0.015", "run.end_time=1.0"])]
@@ -124,20 +129,20 @@ def neighbours_per_particle(config: str, overrides: list[str], sample: int = 400
     return float(np.mean(counts))
 
 
-def side_by_side(base: str, pairs: int = GRID_PAIRS) -> dict:
+def side_by_side(base: str, pairs: int = GRID_PAIRS, part: str = "grid") -> dict:
     """SPHERIC_SPEED's stretch run by ``base``'s checkout (a git worktree under
-    benchmarks/out/3d_grid/) and by this tree, alternating, ``pairs`` runs of each: the
+    benchmarks/out/3d_<part>/) and by this tree, alternating, ``pairs`` runs of each: the
     particle-steps per second of each run, their medians and the ratio new / base."""
     from taichi_sph.bench.harness import OUT, run_process, worktree
     _, config, overrides = SPHERIC_SPEED[0]
-    under = OUT / "3d_grid"
+    under = OUT / f"3d_{part}"
     trees = {"base": worktree(base, under), "new": ROOT}
     runs: dict[str, list[float]] = {"base": [], "new": []}
     for k in range(pairs):
         for tag, tree in trees.items():
             s, _, _ = run_process(tree / config, overrides, under / f"{tag}{k}", tree=tree)
             runs[tag].append(s["particle_steps_per_s"])
-            print(f"grid {tag} {k}: {s['particle_steps_per_s'] / 1e6:.3f} M p-steps/s",
+            print(f"{part} {tag} {k}: {s['particle_steps_per_s'] / 1e6:.3f} M p-steps/s",
                   flush=True)
     med = {tag: float(np.median(v)) for tag, v in runs.items()}
     return {"base": commit(base), "water": s["counts"]["water"], "steps": s["steps"],
@@ -259,8 +264,9 @@ def measure(parts: list[str], base: str = GRID_BASE) -> dict:
             "granular_fine": GRANULAR_FINE, "spheric": SPHERIC, "spheric_speed": SPHERIC_SPEED,
             "hour": HOUR, "speed": speed_rows()}
     for part in parts:
-        if part == "grid":
-            stored[part] = {"commit": commit(), "comparison": side_by_side(base)}
+        if part in SIDE_BY_SIDE:
+            stored[part] = {"commit": commit(), "comparison": side_by_side(
+                base if part == "grid" else STEP_BASE, part=part)}
             continue
         rows = {}
         for label, config, overrides in plan[part]:
@@ -428,12 +434,14 @@ def write_table(stored: dict) -> None:
                 lines[-1] += (f" The whole second, measured end to end below, averaged "
                               f"{hour['run_s'] / hour['steps']:.3f} s a step with its outputs.")
         lines += [""]
-    if "grid" in stored:
-        c = stored["grid"]["comparison"]
+    for part, what in SIDE_BY_SIDE.items():
+        if part not in stored:
+            continue
+        c = stored[part]["comparison"]
         runs = "; ".join(f"{tag} " + ", ".join(f"{v / 1e6:.3f}" for v in vals)
                          for tag, vals in c["particle_steps_per_s"].items())
-        lines += [f"### The 3D neighbour grid side by side (commit {stored['grid']['commit']} "
-                  f"against {c['base']})", "",
+        lines += [f"### {what[0].upper() + what[1:]} side by side (commit "
+                  f"{stored[part]['commit']} against {c['base']})", "",
                   f"The same stretch ({c['water']} water, {c['steps']} steps) run by both "
                   f"commits' `taichi-sph run`, alternating: {c['median']['new'] / 1e6:.3f} M "
                   f"against {c['median']['base'] / 1e6:.3f} M particle-steps/s (medians), "
@@ -467,7 +475,7 @@ def write_table(stored: dict) -> None:
 
 def main() -> None:
     args = arguments(__doc__.split("\n\n")[0], only="checks, slab, fine_front, granular, granular_fine, spheric, "
-                     "spheric_speed, grid, hour or speed",
+                     "spheric_speed, grid, step, hour or speed",
                      extra=lambda ap: ap.add_argument(
                          "--base", default=GRID_BASE,
                          help=f"the commit the grid part runs beside (default {GRID_BASE})"))
