@@ -82,6 +82,7 @@ GRID_PAIRS = 2
 # the step part: the same beside 8b69428, before the parallel scan of large grids, the skipped
 # ghost loops of water far from the walls and the frames' faster deflate
 STEP_BASE = "8b69428"
+STEP_PAIRS = 4
 SIDE_BY_SIDE = {"grid": "the 3D neighbour grid", "step": "the 3D step"}
 # the same to 1 s of flow, as a user would run it: the config's frames, series and probes
 HOUR = [("SPHERIC Test 2 200k to 1 s", "configs/3d/dam_break_obstacle_3d.toml",
@@ -266,13 +267,18 @@ def measure(parts: list[str], base: str = GRID_BASE) -> dict:
     for part in parts:
         if part in SIDE_BY_SIDE:
             stored[part] = {"commit": commit(), "comparison": side_by_side(
-                base if part == "grid" else STEP_BASE, part=part)}
+                *((base, GRID_PAIRS) if part == "grid" else (STEP_BASE, STEP_PAIRS)),
+                part=part)}
             continue
         rows = {}
         for label, config, overrides in plan[part]:
             extra = ["run.output_interval=0.0"] if part == "speed" else []
             _, row = run_row(f"3d {label}", config, overrides + extra)
             rows[label] = row
+        if part == "spheric_speed":            # the starting dt, for the table (run.json's)
+            for row in rows.values():
+                run = json.loads((ROOT / row["run_dir"] / "run.json").read_text())
+                row["starting_dt_s"] = run["time_step_limits"]["chosen"]
         if part == "speed":
             for (label, config, overrides) in plan[part]:
                 row = rows[label]
@@ -414,17 +420,16 @@ def write_table(stored: dict) -> None:
         lines += [""]
     if "spheric_speed" in stored:
         r = next(iter(stored["spheric_speed"]["rows"].values()))
-        run = json.loads((ROOT / r["run_dir"] / "run.json").read_text()) \
-            if (ROOT / r["run_dir"] / "run.json").exists() else None
+        start_dt = r.get("starting_dt_s")
         per_step = r["run_s"] / r["steps"]
         lines += [f"### SPHERIC Test 2 at 200k particles (commit "
                   f"{stored['spheric_speed']['commit']})", "",
                   f"Δx = 0.015 m: {r['counts']['water']} water, {r['counts']['walls']} ghosts; "
                   f"{r['steps']} steps in {r['run_s']:.1f} s ({per_step:.3f} s a step, "
                   f"{r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s)."]
-        if run is not None:
-            steps = 1.0 / run["time_step_limits"]["chosen"] * SPHERIC_STEP_GROWTH
-            lines[-1] += (f" 1 s of the flow: {1.0 / run['time_step_limits']['chosen']:.0f} "
+        if start_dt is not None:
+            steps = 1.0 / start_dt * SPHERIC_STEP_GROWTH
+            lines[-1] += (f" 1 s of the flow: {1.0 / start_dt:.0f} "
                           f"steps at the starting dt, about {steps:.0f} as the flow speeds up "
                           f"(×{SPHERIC_STEP_GROWTH:.3f}, the 40 mm run's), so about "
                           f"{steps * per_step / 60:.0f} min here at the cost of these first "
