@@ -6,9 +6,11 @@ has and the memory a particle takes.
     python benchmarks/three_d.py                 # every part (about 4 h here)
     python benchmarks/three_d.py --only speed    # one part: checks, slab, fine_front,
                                                  # granular, granular_fine, spheric,
-                                                 # spheric_speed, grid, step, hour or speed
+                                                 # spheric_speed, grid, step, hour,
+                                                 # second_by_base or speed
     python benchmarks/three_d.py --only grid --base a5f749c   # side by side with a commit
     python benchmarks/three_d.py --only step     # the same beside STEP_BASE
+    python benchmarks/three_d.py --only second_by_base   # the hour's run by HOUR_BASE
     python benchmarks/three_d.py --table-only    # the table from results_3d.json
 
 Writes benchmarks/RESULTS_3d.md and results_3d.json; the runs go to benchmarks/out/3d_*/.
@@ -18,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+from datetime import date
 import sys
 from pathlib import Path
 
@@ -26,14 +29,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from taichi_sph.bench.harness import arguments, commit, markdown_table, run_row  # noqa: E402
+from taichi_sph.bench.harness import (OUT, arguments, commit, markdown_table,  # noqa: E402
+                                      run_row, worktree)
 from taichi_sph.validation.metrics import pressure_metrics  # noqa: E402
 from taichi_sph.validation.run_data import read_csv  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results_3d.json"
 TABLE = ROOT / "benchmarks" / "RESULTS_3d.md"
 PARTS = ("checks", "slab", "fine_front", "granular", "granular_fine", "spheric",
-         "spheric_speed", "grid", "step", "hour", "speed")
+         "spheric_speed", "grid", "step", "hour", "second_by_base", "speed")
 
 # the checks as the issue states them, each at H/Δx = 20
 CHECKS = [("still tank 3D H/dx=20", "configs/3d/still_tank_3d.toml", []),
@@ -88,6 +92,9 @@ SIDE_BY_SIDE = {"grid": "the 3D neighbour grid", "step": "the 3D step"}
 HOUR = [("SPHERIC Test 2 200k to 1 s", "configs/3d/dam_break_obstacle_3d.toml",
          ["numerics.dx=0.015", "run.end_time=1.0"])]
 HOUR_BOUND_S = 3600.0          # the issue's: 1 s of this flow within an hour here
+# the same run by the commit that first measured it end to end (61.7 min on its day), taken on
+# this part's day: how much of a change in the hour is the code's and how much the machine's
+HOUR_BASE = "2b60589"
 # the steps 1 s of this flow takes against its starting dt's count (the 40 mm run over 1.5 s:
 # 4122 steps against run.json's 3791), as |v| grows into the CFL limit (E33)
 SPHERIC_STEP_GROWTH = 4122 / 3791
@@ -270,6 +277,13 @@ def measure(parts: list[str], base: str = GRID_BASE) -> dict:
                 *((base, GRID_PAIRS) if part == "grid" else (STEP_BASE, STEP_PAIRS)),
                 part=part)}
             continue
+        if part == "second_by_base":
+            (label, config, overrides), = HOUR
+            tree = worktree(HOUR_BASE, OUT / "3d_second_by_base")
+            _, row = run_row(f"3d {label} by {commit(HOUR_BASE)}", config, overrides, tree=tree)
+            stored[part] = {"commit": commit(HOUR_BASE), "rows": {label: row},
+                            "date": date.today().isoformat()}
+            continue
         rows = {}
         for label, config, overrides in plan[part]:
             extra = ["run.output_interval=0.0"] if part == "speed" else []
@@ -284,7 +298,7 @@ def measure(parts: list[str], base: str = GRID_BASE) -> dict:
                 row = rows[label]
                 row["neighbours"] = neighbours_per_particle(config, overrides)
                 add_memory(row)
-        stored[part] = {"commit": commit(), "rows": rows}
+        stored[part] = {"commit": commit(), "rows": rows, "date": date.today().isoformat()}
         if part == "slab":
             stored[part]["comparison"] = slab_comparison(rows)
         if part == "spheric":
@@ -462,7 +476,17 @@ def write_table(stored: dict) -> None:
                   f"first step {r['compile_s']:.0f} s, the rest {r['run_s']:.0f} s "
                   f"({r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s), "
                   f"**{r['total_s'] / 60:.1f} min** in all against the issue's "
-                  f"{HOUR_BOUND_S / 60:.0f}: {'met' if met else 'not met'}.", ""]
+                  f"{HOUR_BOUND_S / 60:.0f}: {'met' if met else 'not met'}."]
+        base = stored.get("second_by_base", {})
+        if base and base.get("date") == stored["hour"].get("date"):
+            b = next(iter(base["rows"].values()))
+            lines[-1] += (f" The same run by {base['commit']}'s checkout (`--only "
+                          f"second_by_base`, one run after the other on {base['date']}, not "
+                          f"alternating): {b['steps']} steps, {b['status']}, "
+                          f"**{b['total_s'] / 60:.1f} min** "
+                          f"({b['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s), so "
+                          f"{b['total_s'] / r['total_s']:.2f}× from the code on that day.")
+        lines += [""]
     if "speed" in stored:
         rows = stored["speed"]["rows"]
         lines += [f"## 3D water's speed (commit {stored['speed']['commit']})", "",
@@ -480,7 +504,7 @@ def write_table(stored: dict) -> None:
 
 def main() -> None:
     args = arguments(__doc__.split("\n\n")[0], only="checks, slab, fine_front, granular, granular_fine, spheric, "
-                     "spheric_speed, grid, step, hour or speed",
+                     "spheric_speed, grid, step, hour, second_by_base or speed",
                      extra=lambda ap: ap.add_argument(
                          "--base", default=GRID_BASE,
                          help=f"the commit the grid part runs beside (default {GRID_BASE})"))

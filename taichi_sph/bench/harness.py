@@ -17,14 +17,16 @@ ROOT = Path(__file__).resolve().parents[2]     # the repository: configs/, bench
 OUT = ROOT / "benchmarks" / "out"
 
 
-def run_row(label: str, config: str, overrides: list[str]) -> tuple[SceneConfig, dict]:
+def run_row(label: str, config: str, overrides: list[str],
+            tree: Path = ROOT) -> tuple[SceneConfig, dict]:
     """Run ``config`` with ``overrides`` into benchmarks/out/<label>; returns its config and
     the row every results table starts from (counts, steps, compile and run time,
-    particle-steps/s, status, the metrics, the run folder)."""
+    particle-steps/s, status, the metrics, the run folder). ``tree``: the checkout whose
+    package runs it (``worktree``'s, for an earlier commit's row)."""
     cfg = load_config(ROOT / config, overrides)       # a bad row stops here, named
     out = OUT / label.replace(" ", "_").replace("/", "").replace(",", "")
     until_unstable = None
-    s, wall, _ = run_process(ROOT / config, overrides, out)   # the package's one runner
+    s, wall, _ = run_process(tree / config, overrides, out, tree=tree)   # the one runner
     if s["status"] == "unstable":          # a row of its own, not the end of the benchmark
         print(f"{label}: {s.get('message', '')}", flush=True)
         until_unstable = metrics_until_unstable(cfg, out)
