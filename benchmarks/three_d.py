@@ -20,8 +20,8 @@ from __future__ import annotations
 import json
 import math
 import platform
-from datetime import date
 import sys
+from datetime import date
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from taichi_sph.bench.harness import (OUT, arguments, commit, markdown_table,  # noqa: E402
-                                      run_row, worktree)
+                                      run_process, run_row, worktree)
 from taichi_sph.validation.metrics import pressure_metrics  # noqa: E402
 from taichi_sph.validation.run_data import read_csv  # noqa: E402
 
@@ -141,7 +141,6 @@ def side_by_side(base: str, pairs: int = GRID_PAIRS, part: str = "grid") -> dict
     """SPHERIC_SPEED's stretch run by ``base``'s checkout (a git worktree under
     benchmarks/out/3d_<part>/) and by this tree, alternating, ``pairs`` runs of each: the
     particle-steps per second of each run, their medians and the ratio new / base."""
-    from taichi_sph.bench.harness import OUT, run_process, worktree
     _, config, overrides = SPHERIC_SPEED[0]
     under = OUT / f"3d_{part}"
     trees = {"base": worktree(base, under), "new": ROOT}

@@ -112,13 +112,9 @@ class CellList:
         (``_scan_in_blocks``: the 1.5M cells of h of a 3D tank at 200k particles took
         7 ms of a 280 ms step serially). ``kind`` (read with_dead only: < 0 removed) is
         any per-particle field otherwise."""
-        if ti.static(self.scan_blocks == 0):
-            ti.loop_config(serialize=True)
-            for c in range(self.buckets * go):
-                self.count[c] = 0
-        else:
-            for c in range(self.buckets * go):
-                self.count[c] = 0
+        ti.loop_config(serialize=ti.static(self.scan_blocks == 0))
+        for c in range(self.buckets * go):
+            self.count[c] = 0
         if ti.static(self.deterministic):
             ti.loop_config(serialize=True)
             for i in range(n * go):

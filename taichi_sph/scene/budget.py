@@ -27,7 +27,9 @@ F64_BASELINE_BYTES = 25 * MiB       # more, for the kernels compiled in f64
 # Per slot: Taichi field values (4 bytes each in f32, 8 in f64) and host bytes besides.
 FIELD_VALUES = {"water": 34, "soil": 58, "walls": 16}
 HOST_BYTES = {"water": 424, "soil": 1568, "walls": 236}
-CELL_BYTES = 4 * 4                  # count and start (the ghosts: and cells_near), per kind with a cell list
+# per cell, per kind with a cell list: count and start (8 B), the fixed walls' cells_near
+# (4 B), rounded up
+CELL_BYTES = 4 * 4
 DEFAULT_SHARE = 0.8                 # of this machine's memory, with run.max_memory_GiB = 0
 
 
