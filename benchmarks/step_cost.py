@@ -10,8 +10,12 @@ the same probes.csv and series.csv. The ratios of particle-steps per second are 
 asks of the step: at least 2.5× at 800, 1.6× at 3200, no slower at 12 800, and 1.3× on the
 erodible dam break.
 
-    python benchmarks/step_cost.py --base cb6be81           # two pairs a row (~15 min here)
+    python benchmarks/step_cost.py --base cb6be81           # two rounds a row (~20 min here)
     python benchmarks/step_cost.py --base cb6be81 --pairs 1 --only 800
+    python benchmarks/step_cost.py --base cb6be81 --pin-base  # + base with pinned workers
+
+Each round runs base, this tree with ``run.pin_threads = false`` (left out with
+``--no-unpinned``) and this tree as it ships, in turn.
 
 Writes benchmarks/RESULTS_step.md and benchmarks/results_step.json.
 """
@@ -48,11 +52,36 @@ ROWS = [
 ]
 
 
-def _run(tree: Path, label: str, config: str, overrides: list[str], tag: str) -> dict:
+# base's own ``taichi-sph run`` with its Taichi workers bound one to a core by this tree's
+# core/affinity.py (loaded by path: the package imported is base's), for --pin-base
+_PINNED_BASE = """
+import importlib.util, sys
+import taichi as ti
+spec = importlib.util.spec_from_file_location("this_tree_affinity", sys.argv.pop(1))
+affinity = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(affinity)
+_init = ti.init
+def init(*args, **kwargs):
+    started = _init(*args, **kwargs)
+    affinity.pin_workers(ti.lang.impl.current_cfg().cpu_max_num_threads)
+    return started
+ti.init = init
+from taichi_sph.cli import main
+sys.argv[0] = "taichi-sph"
+main()
+"""
+
+
+def _run(tree: Path, label: str, config: str, overrides: list[str], tag: str,
+         pin_base: bool = False) -> dict:
     out = OUT / "runs" / f"{tag}-{label.split(',')[0].replace(' ', '_')}-{len(overrides)}"
-    cmd = [sys.executable, "-m", "taichi_sph", "run", config, "--out", str(out), "--overwrite",
-           "--quiet"] + [a for o in overrides for a in ("--set", o)]
-    env = dict(os.environ, TI_OFFLINE_CACHE="0")
+    args = ["run", config, "--out", str(out), "--overwrite", "--quiet"] + [
+        a for o in overrides for a in ("--set", o)]
+    cmd = [sys.executable, "-m", "taichi_sph"] + args
+    if pin_base:
+        cmd = [sys.executable, "-c", _PINNED_BASE,
+               str(ROOT / "taichi_sph" / "core" / "affinity.py")] + args
+    env = dict(os.environ, TI_OFFLINE_CACHE="0", PYTHONPATH=str(tree))
     proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
         raise RuntimeError(f"{tag} {label}: {proc.stderr[-2000:]}")
@@ -74,6 +103,11 @@ def main() -> None:
     ap.add_argument("--base", required=True, help="the commit to compare with")
     ap.add_argument("--pairs", type=int, default=2, help="alternating runs of each, a row")
     ap.add_argument("--only", action="append", help="rows whose label contains this")
+    ap.add_argument("--pin-base", action="store_true",
+                    help="also base with its Taichi workers bound one to a core, as this tree "
+                         "binds them (run.pin_threads)")
+    ap.add_argument("--no-unpinned", action="store_true",
+                    help="leave out this tree with run.pin_threads = false")
     args = ap.parse_args()
     base = worktree(args.base, OUT)
     head = commit()
@@ -83,17 +117,23 @@ def main() -> None:
     for label, config, overrides in ROWS:
         if args.only and not any(o in label for o in args.only):
             continue
-        runs = {"base": [], "new": []}
+        arms = [("base", base, overrides, False)]
+        if args.pin_base:
+            arms.append(("base_pinned", base, overrides, True))
+        if not args.no_unpinned:
+            arms.append(("new_unpinned", ROOT, overrides + ["run.pin_threads=false"], False))
+        arms.append(("new", ROOT, overrides, False))
+        runs = {tag: [] for tag, *_ in arms}
         for k in range(args.pairs):
-            for tag, tree in (("base", base), ("new", ROOT)):
-                r = _run(tree, label, config, overrides, f"{tag}{k}")
+            for tag, tree, sets, pin_base in arms:
+                r = _run(tree, label, config, sets, f"{tag}{k}", pin_base)
                 runs[tag].append(r)
                 print(f"{label} {tag}: {r['p_steps_per_s'] / 1e6:.3f} M p-steps/s, compile "
                       f"{r['compile_s']:.1f} s", flush=True)
         med = {t: {q: statistics.median(r[q] for r in runs[t])
                    for q in ("p_steps_per_s", "compile_s")} for t in runs}
         rows.append({"case": label, "overrides": overrides, "steps": runs["new"][0]["steps"],
-                     "base": med["base"], "new": med["new"],
+                     **med,
                      "speed_ratio": med["new"]["p_steps_per_s"] / med["base"]["p_steps_per_s"],
                      "compile_ratio": med["new"]["compile_s"] / med["base"]["compile_s"],
                      "outputs": _same(runs["base"][0]["out"], runs["new"][0]["out"]),
@@ -102,7 +142,7 @@ def main() -> None:
     result = {"date": datetime.date.today().isoformat(), "machine": platform.machine(),
               "cores": os.cpu_count(), "base": args.base, "head": head + (" + changes"
                                                                           if dirty else ""),
-              "pairs": args.pairs, "rows": rows}
+              "pairs": args.pairs, "pin_base": args.pin_base, "rows": rows}
     (ROOT / "benchmarks" / "results_step.json").write_text(json.dumps(result, indent=1) + "\n")
     _write_table(result)
 
@@ -128,6 +168,22 @@ def _write_table(result: dict) -> None:
             f"{r['new']['p_steps_per_s'] / 1e6:.3f} M | {r['speed_ratio']:.2f} | "
             f"{r['base']['compile_s']:.1f} | {r['new']['compile_s']:.1f} | "
             f"{r['compile_ratio']:.2f} | {r['outputs']} |")
+    others = [t for t in ("base_pinned", "new_unpinned") if t in result["rows"][0]]
+    if others:
+        lines += [
+            "",
+            "The same pairs, the other arms (taken in turn with the two above): this tree with "
+            "`run.pin_threads = false` (its Taichi workers left to the operating system, as "
+            "base's are) and, with `--pin-base`, base with its workers bound one to a core by "
+            "this tree's core/affinity.py. Each ratio is new's particle-steps/s over the arm's.",
+            "",
+            "| case | " + " | ".join(f"p-steps/s, {t} | new / {t}" for t in others) + " |",
+            "|---|" + "---|---|" * len(others),
+        ]
+        for r in result["rows"]:
+            cells = [f"{r[t]['p_steps_per_s'] / 1e6:.3f} M | "
+                     f"{r['new']['p_steps_per_s'] / r[t]['p_steps_per_s']:.2f}" for t in others]
+            lines.append(f"| {r['case']} | " + " | ".join(cells) + " |")
     (ROOT / "benchmarks" / "RESULTS_step.md").write_text("\n".join(lines) + "\n")
 
 

@@ -175,10 +175,10 @@ def _start_taichi(cfg: SceneConfig) -> dict:
     from taichi.lang import impl
 
     from .core.backend import init_taichi
-    key = (cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads)
+    key = (cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads, cfg.run.pin_threads)
     last = Simulation._backend
     if last is None or last[0] != key or last[1] is not impl.get_runtime().prog:
-        info = init_taichi(*key)
+        info = init_taichi(*key[:3], pin_threads=key[3])
         Simulation._backend = (key, impl.get_runtime().prog, info)
     return Simulation._backend[2]
 

@@ -57,6 +57,11 @@ class RunConfig:
         "it). 0 turns it off", 0.05)
     cpu_threads: int = doc("CPU threads for Taichi's cpu backend; 0 = all cores, at most "
                            "the cores present", 0)
+    pin_threads: bool = doc(
+        "bind Taichi's CPU worker threads one to a core, when they are as many as the cores "
+        "this process may use (Linux; core/affinity.py): unbound, the operating system moved "
+        "them between cores at every loop of the step, 40-50% of a 2-core machine's step "
+        "(benchmarks/RESULTS_step.md); false leaves them to it", True)
     max_memory_GiB: float = doc(
         "refuse a run whose estimated memory (particles, walls, cells, outputs: taichi-sph "
         "check prints it) exceeds this, GiB; 0 = 80% of this machine's memory", 0.0)

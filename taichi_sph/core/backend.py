@@ -14,11 +14,14 @@ _PRECISION = {"f32": ti.f32, "f64": ti.f64}
 
 
 def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
-                kernel_profiler: bool = False, quiet: bool = True) -> dict:
-    """``ti.init`` for a backend name (cpu, cuda, vulkan, auto = any GPU, else the CPU).
+                kernel_profiler: bool = False, quiet: bool = True,
+                pin_threads: bool = False) -> dict:
+    """``ti.init`` for a backend name (cpu, cuda, vulkan, auto = any GPU, else the CPU);
+    on the CPU with ``pin_threads``, its worker threads one to a core (core/affinity.py).
 
     Returns what was started: the backend actually used, the precision, the
-    Taichi version, and whether the neighbour sort runs deterministically (CPU).
+    Taichi version, whether the neighbour sort runs deterministically (CPU), and the
+    cores the workers were pinned to (empty: not pinned).
     """
     real = _PRECISION[precision]
     kwargs = dict(arch=_ARCHS[arch], default_fp=real, kernel_profiler=kernel_profiler,
@@ -33,9 +36,14 @@ def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
     if arch in ("cuda", "vulkan") and used != _ARCHS[arch]:
         raise BackendError(f"run.arch = {arch!r} was asked for, but Taichi started on "
                            f"{used.name}: no {arch} device is available here")
+    on_cpu = used in (ti.x64, ti.arm64)
+    pinned = []
+    if pin_threads and on_cpu:
+        from .affinity import pin_workers
+        pinned = pin_workers(ti.lang.impl.current_cfg().cpu_max_num_threads)
     return {"arch": used.name, "precision": precision, "real": real,
             "taichi_version": ".".join(map(str, ti.__version__)),
-            "deterministic": used in (ti.x64, ti.arm64)}
+            "deterministic": on_cpu, "pinned_cores": pinned}
 
 
 def launched_kernels() -> dict[str, int]:

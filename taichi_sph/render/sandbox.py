@@ -113,7 +113,8 @@ class Sandbox:
         from ..driver import describe
 
         _, scene, plan = describe(cfg)
-        backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads)
+        backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
+                              pin_threads=cfg.run.pin_threads)
         from ..solver.simulation import Simulation
 
         self.ti, self.cfg, self.log = ti, cfg, log
