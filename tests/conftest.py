@@ -1,4 +1,5 @@
 """Shared fixtures: Taichi on the CPU, the command line, and paths into the repository."""
+import os
 import signal
 import subprocess
 import sys
@@ -9,6 +10,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"
+
+# The suite's workers run side by side on the same cores: none of their runs (nor the runs
+# they start) binds Taichi's workers to cores (run.pin_threads); test_affinity.py unsets it.
+os.environ["TAICHI_SPH_PIN_THREADS"] = "0"
 
 
 @pytest.fixture

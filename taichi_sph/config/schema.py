@@ -61,7 +61,8 @@ class RunConfig:
         "bind Taichi's CPU worker threads one to a core, when they are as many as the cores "
         "this process may use (Linux; core/affinity.py): unbound, the operating system moved "
         "them between cores at every loop of the step, 40-50% of a 2-core machine's step "
-        "(benchmarks/RESULTS_step.md); false leaves them to it", True)
+        "(benchmarks/RESULTS_step.md); false leaves them to it, as does the environment's "
+        "TAICHI_SPH_PIN_THREADS=0 (several runs at once on the same cores)", True)
     max_memory_GiB: float = doc(
         "refuse a run whose estimated memory (particles, walls, cells, outputs: taichi-sph "
         "check prints it) exceeds this, GiB; 0 = 80% of this machine's memory", 0.0)

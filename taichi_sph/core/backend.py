@@ -1,4 +1,5 @@
 """Starting Taichi on the backend a config or the command line asks for."""
+import os
 import re
 
 import numpy as np
@@ -11,6 +12,7 @@ class BackendError(RuntimeError):
 
 _ARCHS = {"cpu": ti.cpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "auto": ti.gpu}
 _PRECISION = {"f32": ti.f32, "f64": ti.f64}
+PIN_THREADS_ENV = "TAICHI_SPH_PIN_THREADS"    # "0": no run of this process binds its workers
 
 
 def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
@@ -38,9 +40,15 @@ def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
                            f"{used.name}: no {arch} device is available here")
     on_cpu = used in (ti.x64, ti.arm64)
     pinned = []
+    # several runs at once on the same cores (a test suite's workers): a bound worker could
+    # not leave a core the other run holds, and its loop would wait for it
+    if os.environ.get(PIN_THREADS_ENV) == "0":
+        pin_threads = False
     if pin_threads and on_cpu:
         from .affinity import pin_workers
         pinned = pin_workers(ti.lang.impl.current_cfg().cpu_max_num_threads)
+        if kernel_profiler:
+            ti.profiler.clear_kernel_profiler_info()   # the workers' probe is not the run's
     return {"arch": used.name, "precision": precision, "real": real,
             "taichi_version": ".".join(map(str, ti.__version__)),
             "deterministic": on_cpu, "pinned_cores": pinned}

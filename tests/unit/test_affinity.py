@@ -34,6 +34,10 @@ SCRIPT = textwrap.dedent("""
     ti.reset()
     out["off"] = init_taichi("cpu", "f32", 0, pin_threads=False)["pinned_cores"]
     out["off_bound"] = bound()
+    ti.reset()
+    os.environ["TAICHI_SPH_PIN_THREADS"] = "0"
+    out["env_off"] = init_taichi("cpu", "f32", 0, pin_threads=True)["pinned_cores"]
+    out["env_off_bound"] = bound()
     print(json.dumps(out))
 """)
 
@@ -42,8 +46,9 @@ SCRIPT = textwrap.dedent("""
                     or len(os.sched_getaffinity(0)) != os.cpu_count(),
                     reason="needs Linux and every core of the machine to this process")
 def test_workers_pinned_one_to_a_core_and_only_when_they_match_the_cores():
+    env = {k: v for k, v in os.environ.items() if k != "TAICHI_SPH_PIN_THREADS"}
     proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=REPO, capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     cores = sorted(os.sched_getaffinity(0))
@@ -51,6 +56,8 @@ def test_workers_pinned_one_to_a_core_and_only_when_they_match_the_cores():
     # one worker a core, each core once, and they are the threads that run the loops
     assert sorted(c for [c] in out["bound_cores"]) == cores
     assert out["working"] == out["bound"]
-    # one worker on two or more cores, or pinning off: every thread left to the system
+    # one worker on two or more cores, or pinning off (by the key or the environment): every
+    # thread left to the system
     assert out["one_thread"] == [] and out["one_thread_bound"] == []
     assert out["off"] == [] and out["off_bound"] == []
+    assert out["env_off"] == [] and out["env_off_bound"] == []     # TAICHI_SPH_PIN_THREADS=0
