@@ -60,7 +60,7 @@ class RunConfig:
     pin_threads: bool = doc(
         "bind Taichi's CPU worker threads one to a core, when they are as many as the cores "
         "this process may use (Linux; core/affinity.py): unbound, the operating system moved "
-        "them between cores at every loop of the step, 40-50% of a 2-core machine's step "
+        "them between cores at every loop of the step, 35-56% of a 2-core machine's 2D step "
         "(benchmarks/RESULTS_step.md); false leaves them to it, as does the environment's "
         "TAICHI_SPH_PIN_THREADS=0 (several runs at once on the same cores)", True)
     max_memory_GiB: float = doc(

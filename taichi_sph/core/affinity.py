@@ -4,7 +4,7 @@ Taichi's cpu backend splits each parallel loop into one fixed share per worker t
 (a static split, no work stealing), so a loop lasts as long as its slowest share. Left
 to the operating system, the workers of a step's many short loops wake on whichever core
 is free and move between cores, each move costing its share a refill of the core's
-caches: on this project's 2-core machine that was 40-50% of the dam break's step
+caches: on this project's 2-core machine that was 35-56% of the 2D dam break's step
 (benchmarks/RESULTS_step.md). Bound one to a core, as OpenMP's ``OMP_PROC_BIND`` binds an
 SPH code's threads, they stay where their data is.
 
