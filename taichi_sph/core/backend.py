@@ -46,8 +46,9 @@ def init_taichi(arch: str = "cpu", precision: str = "f32", cpu_threads: int = 0,
         pin_threads = False
     if pin_threads and on_cpu:
         from .affinity import pin_workers
-        pinned = pin_workers(ti.lang.impl.current_cfg().cpu_max_num_threads)
-        if ti.lang.impl.current_cfg().kernel_profiler:  # (scripts/kernel_profile.py's too)
+        started = ti.lang.impl.current_cfg()
+        pinned = pin_workers(started.cpu_max_num_threads)
+        if started.kernel_profiler:                     # (scripts/kernel_profile.py's too)
             ti.profiler.clear_kernel_profiler_info()   # the workers' probe is not the run's
     return {"arch": used.name, "precision": precision, "real": real,
             "taichi_version": ".".join(map(str, ti.__version__)),

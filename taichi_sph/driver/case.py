@@ -86,8 +86,9 @@ def run_case(cfg: SceneConfig, out_dir: str | Path, *, progress: bool = True,
         refused = refusal(out_dir, overwrite)
         if refused is not None:
             raise refused
+    # a refused backend leaves no folder
     backend = init_taichi(cfg.run.arch, cfg.run.precision, cfg.run.cpu_threads,
-                          kernel_profiler=kernel_profiler, pin_threads=cfg.run.pin_threads)   # a refused backend leaves no folder
+                          kernel_profiler=kernel_profiler, pin_threads=cfg.run.pin_threads)
     folder = RunFolder(out_dir if resume else prepare(out_dir, overwrite))
     state = _RunState(checkpoint=checkpoint)
     try:
